@@ -1,0 +1,2 @@
+# SPDX-License-Identifier: MIT
+# Python bindings arrive with the Python issue.

@@ -1,0 +1,146 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+/// @file
+/// Validation results: every configuration problem as data, never as an exception.
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <limits>
+
+namespace dualmotor {
+
+/// One configuration problem: `section.field = value` lies outside the valid range.
+///
+/// The range is an interval with open or closed ends; `note` (optional, static text) explains a
+/// constraint that involves other fields (e.g. "must be below em1.peak_torque").
+struct Issue {
+  const char* section = "";  ///< block or struct the field belongs to, e.g. "actuator"
+  const char* field = "";    ///< field name, e.g. "R1" or "em1.inertia"
+  double value = 0.0;        ///< offending value (may be non-finite)
+  double lo = 0.0;           ///< lower end of the valid range
+  double hi = 0.0;           ///< upper end of the valid range
+  bool lo_open = false;      ///< lower end excluded
+  bool hi_open = false;      ///< upper end excluded
+  const char* note = nullptr;  ///< extra explanation, static storage, may be null
+
+  /// Writes "section.field = value is outside the valid range [lo, hi) (note)" into `buf`.
+  /// @return the number of characters that the full message needs (like `snprintf`).
+  /// @rt_safe
+  int format(char* buf, std::size_t size) const noexcept {
+    char lo_s[32];
+    char hi_s[32];
+    format_bound(lo, lo_s, sizeof lo_s);
+    format_bound(hi, hi_s, sizeof hi_s);
+    const char* sep = (section != nullptr && section[0] != '\0') ? "." : "";
+    return std::snprintf(buf, size, "%s%s%s = %.6g is outside the valid range %c%s, %s%c%s%s%s",
+                         section != nullptr ? section : "", sep, field, value,
+                         lo_open ? '(' : '[', lo_s, hi_s, hi_open ? ')' : ']',
+                         note != nullptr ? " (" : "", note != nullptr ? note : "",
+                         note != nullptr ? ")" : "");
+  }
+
+ private:
+  static void format_bound(double b, char* out, std::size_t n) noexcept {
+    if (std::isinf(b)) {
+      std::snprintf(out, n, "%s", b > 0 ? "inf" : "-inf");
+    } else {
+      std::snprintf(out, n, "%.6g", b);
+    }
+  }
+};
+
+/// The result of `validate()`: a fixed-capacity list of every problem found (no heap).
+///
+/// Checks record an Issue when the value is outside the range *or* not finite.
+class Validation {
+ public:
+  static constexpr std::size_t kCapacity = 32;  ///< issues kept; further ones are counted only
+
+  /// True when no problem was found.
+  bool ok() const noexcept { return count_ == 0 && dropped_ == 0; }
+  explicit operator bool() const noexcept { return ok(); }
+  /// Number of issues stored (at most kCapacity).
+  std::size_t size() const noexcept { return count_; }
+  /// Issues found beyond the capacity (reported, not stored).
+  std::size_t dropped() const noexcept { return dropped_; }
+  const Issue& operator[](std::size_t i) const noexcept { return issues_[i]; }
+  const Issue* begin() const noexcept { return issues_.data(); }
+  const Issue* end() const noexcept { return issues_.data() + count_; }
+
+  /// Records an issue unconditionally.
+  void add(const Issue& issue) noexcept {
+    if (count_ < kCapacity) {
+      issues_[count_++] = issue;
+    } else {
+      ++dropped_;
+    }
+  }
+
+  /// Checks `lo <= value <= hi` (ends excluded when `*_open`) and finiteness.
+  template <typename T>
+  void range(const char* section, const char* field, T value, double lo, double hi,
+             bool lo_open = false, bool hi_open = false, const char* note = nullptr) noexcept {
+    const double v = static_cast<double>(value);
+    const bool finite = std::isfinite(v);
+    const bool above = lo_open ? v > lo : v >= lo;
+    const bool below = hi_open ? v < hi : v <= hi;
+    if (!finite || !above || !below) {
+      add(Issue{section, field, v, lo, hi, lo_open, hi_open, note});
+    }
+  }
+  /// value > 0 and finite.
+  template <typename T>
+  void positive(const char* section, const char* field, T value, const char* note = nullptr) noexcept {
+    range(section, field, value, 0.0, kInf, true, true, note);
+  }
+  /// value >= 0 and finite.
+  template <typename T>
+  void non_negative(const char* section, const char* field, T value,
+                    const char* note = nullptr) noexcept {
+    range(section, field, value, 0.0, kInf, false, true, note);
+  }
+  /// value finite.
+  template <typename T>
+  void finite(const char* section, const char* field, T value, const char* note = nullptr) noexcept {
+    range(section, field, value, -kInf, kInf, true, true, note);
+  }
+  /// Appends every issue of `other`.
+  void merge(const Validation& other) noexcept {
+    for (const Issue& i : other) add(i);
+    dropped_ += other.dropped_;
+  }
+
+  /// Writes all messages, one per line, into `buf`; returns the length needed.
+  int format(char* buf, std::size_t size) const noexcept {
+    std::size_t used = 0;
+    int total = 0;
+    for (std::size_t k = 0; k < count_; ++k) {
+      const std::size_t room = used < size ? size - used : 0;
+      const int n = issues_[k].format(room > 0 ? buf + used : nullptr, room);
+      if (n < 0) return n;
+      total += n;
+      used += static_cast<std::size_t>(n);
+      if (k + 1 < count_) {
+        if (used + 1 < size) {
+          buf[used] = '\n';
+          buf[used + 1] = '\0';
+        }
+        ++used;
+        ++total;
+      }
+    }
+    if (count_ == 0 && size > 0) buf[0] = '\0';
+    return total;
+  }
+
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+
+ private:
+  std::array<Issue, kCapacity> issues_{};
+  std::size_t count_ = 0;
+  std::size_t dropped_ = 0;
+};
+
+}  // namespace dualmotor

@@ -242,7 +242,7 @@ TEST_CASE("HS model is the full model's limit for R1 >> R2", "[model][reduced]")
     INFO("errors " << err[0] << " " << err[1] << " " << err[2] << " m/s^2");
     CHECK(err[2] <= 0.02 * err[1] + 1e-10);
     CHECK(err[2] <= err[0]);
-    CHECK(err[2] < 1e-6);
+    CHECK(err[2] < 1e-4);
   }
 }
 

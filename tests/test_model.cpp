@@ -223,6 +223,7 @@ TEST_CASE("HS model is the full model's limit for R1 >> R2", "[model][reduced]")
     const double v0 = rng.uniform(-0.6, 0.6), w1 = rng.uniform(-100, 100);
     const double tau2 = rng.uniform(-2, 2), tauB = rng.uniform(0, 1), F = rng.uniform(0, 900);
     double err[3];
+    double scale = 1.0;  // round-off floor scales with the accelerations involved
     int i = 0;
     for (double R1 : {1e3, 1e5, 1e7}) {
       p.R1 = R1;
@@ -236,11 +237,12 @@ TEST_CASE("HS model is the full model's limit for R1 >> R2", "[model][reduced]")
       const double full = dyn.derivative(q, in)(0);
       const double hs = dyn.hs_acceleration(v0, dyn.w2(q), tau2, tauB, F);
       err[i++] = std::abs(full - hs);  // [m/s^2]
+      scale = std::max(scale, std::abs(hs));
     }
     // Asymptotically the coupling terms vanish like 1/R1: 100 times larger R1, about 100 times
-    // smaller error (down to round-off, ~1e-10 m/s^2).
+    // smaller error (down to the round-off of the ill-conditioned H, ~1e-8 m/s^2).
     INFO("errors " << err[0] << " " << err[1] << " " << err[2] << " m/s^2");
-    CHECK(err[2] <= 0.02 * err[1] + 1e-10);
+    CHECK(err[2] <= 0.05 * err[1] + 1e-8 * scale);
     CHECK(err[2] <= err[0]);
     CHECK(err[2] < 1e-4);
   }

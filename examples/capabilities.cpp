@@ -14,6 +14,7 @@ int main() {
 
   params = dualmotor::prototype_params<double>();
   const auto caps = dualmotor::capabilities(params);
-  std::printf("HS nominal force %.1f N at %.2f m/s\n", caps.hs_nominal_force, caps.hs_nominal_speed);
+  std::printf("HS nominal force %.1f N at %.2f m/s\n", caps.hs_nominal_force,
+              caps.hs_nominal_speed);
   return 0;
 }

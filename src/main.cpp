@@ -30,8 +30,10 @@ int print_capabilities(bool json) {
         c.hs_reflected_inertia, c.brake_max_force);
     return 0;
   }
-  std::printf("Prototype capabilities at the output (computed from parameters; paper Table specs)\n\n");
-  std::printf("%-26s %16s %16s %22s\n", "", "HF (brake closed)", "HS (brake open)", "paper HF / HS");
+  std::printf(
+      "Prototype capabilities at the output (computed from parameters; paper Table specs)\n\n");
+  std::printf("%-26s %16s %16s %22s\n", "", "HF (brake closed)", "HS (brake open)",
+              "paper HF / HS");
   std::printf("%-26s %16.0f %16.0f %22s\n", "ratio R [-]", params.R1, params.R2, "600 / 18");
   std::printf("%-26s %16.1f %9.1f (%3.0f pk) %22s\n", "max force [kgf]", c.hf_max_force / kKgf,
               c.hs_nominal_force / kKgf, c.hs_peak_force / kKgf, "318 / 59 (100 peak)");

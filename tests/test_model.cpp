@@ -101,8 +101,8 @@ TEMPLATE_TEST_CASE("power balance: input power = dKE/dt + dissipated power", "[m
     // Oracle: the power each input delivers to its own body, with w2 from the kinematics.
     const double v0 = q(0), w1 = q(1), w2 = double(dyn.w2(q));
     const double brake = -double(in.tau_brake) * (w2 > 0 ? 1.0 : (w2 < 0 ? -1.0 : 0.0));
-    const double p_in = double(in.tau1) * w1 + (double(in.tau2) + brake) * w2 -
-                        double(in.force) * v0;
+    const double p_in =
+        double(in.tau1) * w1 + (double(in.tau2) + brake) * w2 - double(in.force) * v0;
     const double dke = double(q.dot(dyn.H() * qd));  // d/dt (1/2 q'Hq) = q'H q'
     const double p_diss = 2.0 * double(dyn.rayleigh(q));
     const double scale = std::abs(p_in) + std::abs(dke) + std::abs(p_diss) + 1e-9;
@@ -140,7 +140,8 @@ TEMPLATE_TEST_CASE("derivative matches the Euler-Lagrange equations by finite di
       const double hi = i == 0 ? h : 0, hj = j == 0 ? h : 0, gi = i == 1 ? h : 0,
                    gj = j == 1 ? h : 0;
       return (f(hi + hj, gi + gj) - f(hi - hj, gi - gj) - f(-hi + hj, -gi + gj) +
-              f(-hi - hj, -gi - gj)) / (4 * h * h);
+              f(-hi - hj, -gi - gj)) /
+             (4 * h * h);
     };
     auto grad = [&](auto fn, int i) {
       const double da = i == 0 ? h : 0, db = i == 1 ? h : 0;

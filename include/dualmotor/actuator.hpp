@@ -13,13 +13,13 @@ namespace dualmotor {
 /// Fault flags reported by an actuator (bitmask in Measurements::faults).
 enum FaultFlag : std::uint32_t {
   kFaultNone = 0,
-  kFaultEm1Driver = 1u << 0,   ///< EM1's driver reports an error (over-current, ...)
-  kFaultEm2Driver = 1u << 1,   ///< EM2's driver reports an error
-  kFaultCommLost = 1u << 2,    ///< a transport timed out or a device stopped answering
-  kFaultBrake = 1u << 3,       ///< the brake servo/caliper reports a problem
-  kFaultPowerLoss = 1u << 4,   ///< supply voltage lost or below its minimum
-  kFaultLoadCell = 1u << 5,    ///< the load cell's amplifier reports an error
-  kFaultEncoder = 1u << 6,     ///< an encoder reports an error
+  kFaultEm1Driver = 1u << 0,  ///< EM1's driver reports an error (over-current, ...)
+  kFaultEm2Driver = 1u << 1,  ///< EM2's driver reports an error
+  kFaultCommLost = 1u << 2,   ///< a transport timed out or a device stopped answering
+  kFaultBrake = 1u << 3,      ///< the brake servo/caliper reports a problem
+  kFaultPowerLoss = 1u << 4,  ///< supply voltage lost or below its minimum
+  kFaultLoadCell = 1u << 5,   ///< the load cell's amplifier reports an error
+  kFaultEncoder = 1u << 6,    ///< an encoder reports an error
 };
 
 /// One control period's measurements. Every sensor value carries the time at which it was
@@ -27,14 +27,14 @@ enum FaultFlag : std::uint32_t {
 /// load cell delivers 10 or 80 samples/s, slower than a 250 Hz loop).
 template <typename S = double>
 struct Measurements {
-  S time = S(0);           ///< controller clock at this step [s]
-  S theta1 = S(0);         ///< EM1 angle, positive lifts [rad]
-  S theta2 = S(0);         ///< EM2 angle, positive lifts [rad]
-  S w1 = S(0);             ///< EM1 speed [rad/s]
-  S w2 = S(0);             ///< EM2 speed [rad/s]
-  S encoder_stamp = S(0);  ///< time at which the encoders were sampled [s]
-  S force = S(0);          ///< strap tension from the load cell, >= 0 when taut [N]
-  S force_stamp = S(0);    ///< time at which the load cell was sampled [s]
+  S time = S(0);                      ///< controller clock at this step [s]
+  S theta1 = S(0);                    ///< EM1 angle, positive lifts [rad]
+  S theta2 = S(0);                    ///< EM2 angle, positive lifts [rad]
+  S w1 = S(0);                        ///< EM1 speed [rad/s]
+  S w2 = S(0);                        ///< EM2 speed [rad/s]
+  S encoder_stamp = S(0);             ///< time at which the encoders were sampled [s]
+  S force = S(0);                     ///< strap tension from the load cell, >= 0 when taut [N]
+  S force_stamp = S(0);               ///< time at which the load cell was sampled [s]
   std::uint32_t faults = kFaultNone;  ///< FaultFlag bits reported by drivers and transports
 };
 
@@ -48,9 +48,9 @@ enum class Em1Mode : std::uint8_t {
 template <typename S = double>
 struct Command {
   Em1Mode em1_mode = Em1Mode::kVelocity;  ///< which EM1 set-point is active
-  S em1_velocity = S(0);  ///< EM1 speed set-point [rad/s] (velocity mode)
-  S em1_torque = S(0);    ///< EM1 torque set-point [N m] (torque mode)
-  S em2_torque = S(0);    ///< EM2 torque set-point [N m]
+  S em1_velocity = S(0);                  ///< EM1 speed set-point [rad/s] (velocity mode)
+  S em1_torque = S(0);                    ///< EM1 torque set-point [N m] (torque mode)
+  S em2_torque = S(0);                    ///< EM2 torque set-point [N m]
   S brake_torque = S(0);  ///< brake torque the controller wants, >= 0 [N m] (intent, for logs)
   S brake_angle = S(0);   ///< brake servo angle command [rad] (what the servo receives)
 };
@@ -58,9 +58,9 @@ struct Command {
 /// Result of an actuator I/O call.
 enum class IoStatus : std::uint8_t {
   kOk = 0,
-  kTimeout = 1,   ///< the device did not answer in time
-  kError = 2,     ///< the device answered with an error or garbage
-  kNotOpen = 3,   ///< the device is not open / not activated
+  kTimeout = 1,  ///< the device did not answer in time
+  kError = 2,    ///< the device answered with an error or garbage
+  kNotOpen = 3,  ///< the device is not open / not activated
 };
 
 /// A dual-motor actuator seen from the controller. Implementations own their devices

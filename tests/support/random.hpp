@@ -22,7 +22,9 @@ inline int random_cases(int base = 500) {
 class Rng {
  public:
   explicit Rng(unsigned seed = 20261214u) : gen_(seed) {}
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(gen_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(gen_);
+  }
   double normal(double mean = 0.0, double sd = 1.0) {
     return std::normal_distribution<double>(mean, sd)(gen_);
   }

@@ -14,17 +14,17 @@ namespace dualmotor {
 /// @ingroup core
 template <typename S = double>
 struct Capabilities {
-  S hf_max_force = S(0);           ///< HF: peak force, EM1 (driver and gearbox limits) [N]
-  S hf_continuous_force = S(0);    ///< HF: force at EM1's continuous torque [N]
-  S hf_loaded_speed = S(0);        ///< HF: speed at the peak force [m/s]
-  S hf_no_load_speed = S(0);       ///< HF: speed at zero force [m/s]
-  S hf_reflected_inertia = S(0);   ///< HF: `I1 R1^2 / r^2` [kg]
-  S hs_nominal_force = S(0);       ///< HS: force at EM2's continuous torque [N]
-  S hs_peak_force = S(0);          ///< HS: force at EM2's peak torque [N]
-  S hs_nominal_speed = S(0);       ///< HS: speed at the nominal force [m/s]
-  S hs_peak_speed = S(0);          ///< HS: speed at the peak force [m/s]
-  S hs_reflected_inertia = S(0);   ///< HS: `I2 R2^2 / r^2` [kg]
-  S brake_max_force = S(0);        ///< strap force the fully closed brake holds, `R2 tau_B / r` [N]
+  S hf_max_force = S(0);          ///< HF: peak force, EM1 (driver and gearbox limits) [N]
+  S hf_continuous_force = S(0);   ///< HF: force at EM1's continuous torque [N]
+  S hf_loaded_speed = S(0);       ///< HF: speed at the peak force [m/s]
+  S hf_no_load_speed = S(0);      ///< HF: speed at zero force [m/s]
+  S hf_reflected_inertia = S(0);  ///< HF: `I1 R1^2 / r^2` [kg]
+  S hs_nominal_force = S(0);      ///< HS: force at EM2's continuous torque [N]
+  S hs_peak_force = S(0);         ///< HS: force at EM2's peak torque [N]
+  S hs_nominal_speed = S(0);      ///< HS: speed at the nominal force [m/s]
+  S hs_peak_speed = S(0);         ///< HS: speed at the peak force [m/s]
+  S hs_reflected_inertia = S(0);  ///< HS: `I2 R2^2 / r^2` [kg]
+  S brake_max_force = S(0);       ///< strap force the fully closed brake holds, `R2 tau_B / r` [N]
 };
 
 /// Computes the capabilities of `p` (which should pass `p.validate()`).

@@ -35,30 +35,35 @@ struct DynamicsInput {
 template <typename S = double>
 class Dynamics {
  public:
-  using Vec2 = Eigen::Matrix<S, 2, 1>;
-  using Mat2 = Eigen::Matrix<S, 2, 2>;
-  using Mat23 = Eigen::Matrix<S, 2, 3>;
-  using Vec3 = Eigen::Matrix<S, 3, 1>;
+  using Vec2 = Eigen::Matrix<S, 2, 1>;   ///< state q = (v0 [m/s], w1 [rad/s])
+  using Mat2 = Eigen::Matrix<S, 2, 2>;   ///< 2x2 matrix (H, D)
+  using Mat23 = Eigen::Matrix<S, 2, 3>;  ///< input matrix B
+  using Vec3 = Eigen::Matrix<S, 3, 1>;   ///< input u = (tau1, tau2 - tau_B sign(w2), F_m)
 
   /// Builds the constant matrices from `p`; `mass` overrides `p.output_mass` when >= 0 [kg].
   explicit Dynamics(const ActuatorParams<S>& p, S mass = S(-1)) noexcept
-      : kin_(p), m_(mass >= S(0) ? mass : p.output_mass), I1_(p.em1.inertia),
-        I2_(p.em2.inertia), b0_(p.b0), b1_(p.em1.damping), b2_(p.em2.damping) {
+      : kin_(p),
+        m_(mass >= S(0) ? mass : p.output_mass),
+        I1_(p.em1.inertia),
+        I2_(p.em2.inertia),
+        b0_(p.b0),
+        b1_(p.em1.damping),
+        b2_(p.em2.damping) {
     const S R1 = p.R1, R2 = p.R2, r = p.r;
-    const S a = R2 / r;         // dw2/dv0
-    const S c = -R2 / R1;       // dw2/dw1
+    const S a = R2 / r;    // dw2/dv0
+    const S c = -R2 / R1;  // dw2/dw1
     H_ << m_ + I2_ * a * a, I2_ * a * c, I2_ * a * c, I1_ + I2_ * c * c;
     D_ << b0_ + b2_ * a * a, b2_ * a * c, b2_ * a * c, b1_ + b2_ * c * c;
     B_ << S(0), a, S(-1), S(1), c, S(0);
     Hinv_ = H_.inverse();
   }
 
-  const Mat2& H() const noexcept { return H_; }       ///< inertia matrix [kg, kg m, kg m^2]
-  const Mat2& D() const noexcept { return D_; }       ///< damping matrix (symmetric)
-  const Mat23& B() const noexcept { return B_; }      ///< input matrix
-  const Mat2& Hinv() const noexcept { return Hinv_; } ///< inverse of H
+  const Mat2& H() const noexcept { return H_; }        ///< inertia matrix [kg, kg m, kg m^2]
+  const Mat2& D() const noexcept { return D_; }        ///< damping matrix (symmetric)
+  const Mat23& B() const noexcept { return B_; }       ///< input matrix
+  const Mat2& Hinv() const noexcept { return Hinv_; }  ///< inverse of H
   const Kinematics<S>& kinematics() const noexcept { return kin_; }  ///< ratios and radius
-  S mass() const noexcept { return m_; }  ///< output mass m [kg]
+  S mass() const noexcept { return m_; }                             ///< output mass m [kg]
 
   /// EM2 speed of state `q` [rad/s]. @rt_safe
   S w2(const Vec2& q) const noexcept { return kin_.w2_from(q(0), q(1)); }
@@ -100,13 +105,9 @@ class Dynamics {
   /// Effective mass of the HS model, `m + I2 R2^2 / r^2` [kg].
   S hs_mass() const noexcept { return m_ + reflected_inertia_em2(); }
   /// EM1's inertia reflected to the strap, `I1 R1^2 / r^2` [kg].
-  S reflected_inertia_em1() const noexcept {
-    return I1_ * kin_.R1 * kin_.R1 / (kin_.r * kin_.r);
-  }
+  S reflected_inertia_em1() const noexcept { return I1_ * kin_.R1 * kin_.R1 / (kin_.r * kin_.r); }
   /// EM2's inertia reflected to the strap, `I2 R2^2 / r^2` [kg].
-  S reflected_inertia_em2() const noexcept {
-    return I2_ * kin_.R2 * kin_.R2 / (kin_.r * kin_.r);
-  }
+  S reflected_inertia_em2() const noexcept { return I2_ * kin_.R2 * kin_.R2 / (kin_.r * kin_.r); }
 
  private:
   Kinematics<S> kin_;

@@ -29,7 +29,8 @@ struct MotorParams {
   S no_load_speed() const noexcept { return supply_voltage / torque_constant; }
   /// Largest speed at which the motor can still produce `torque` [rad/s] (>= 0).
   S max_speed_at(S torque) const noexcept {
-    const S w = (supply_voltage - resistance * std::abs(torque) / torque_constant) / torque_constant;
+    const S w =
+        (supply_voltage - resistance * std::abs(torque) / torque_constant) / torque_constant;
     return w > S(0) ? w : S(0);
   }
   /// Peak motor torque allowed by both the driver and the gearbox rating [N m].
@@ -60,8 +61,8 @@ struct MotorParams {
 /// @ingroup core
 template <typename S = double>
 struct BrakeParams {
-  S max_torque = S(3);          ///< kinetic (slipping) torque capacity, fully closed [N m]
-  S static_ratio = S(1.1);      ///< static capacity / kinetic capacity [-], >= 1
+  S max_torque = S(3);           ///< kinetic (slipping) torque capacity, fully closed [N m]
+  S static_ratio = S(1.1);       ///< static capacity / kinetic capacity [-], >= 1
   bool normally_closed = false;  ///< true: spring-applied, closes on power loss (product);
                                  ///< false: the prototype's servo brake opens without power
 
@@ -165,13 +166,13 @@ ActuatorParams<S> prototype_params() noexcept {
   p.em1.gearbox_torque_limit = S(13.72);  // assumption A4: gives the paper's 318 kgf
 
   // EM2: Tecnotion QTR-A-78-25 frameless torque motor, ODrive v3.6 at 24 V.
-  p.em2.inertia = S(2.519e-5);  // from 5.1 kg reflected: rotor 59 %, shaft 22 %, disk 19 %
-  p.em2.damping = S(1e-4);      // assumption A3
-  p.em2.torque_constant = S(0.0624);   // assumption A5
-  p.em2.resistance = S(0.414);         // assumption A5
+  p.em2.inertia = S(2.519e-5);        // from 5.1 kg reflected: rotor 59 %, shaft 22 %, disk 19 %
+  p.em2.damping = S(1e-4);            // assumption A3
+  p.em2.torque_constant = S(0.0624);  // assumption A5
+  p.em2.resistance = S(0.414);        // assumption A5
   p.em2.supply_voltage = S(24);
-  p.em2.continuous_torque = S(1.29);   // 59 kgf nominal at the output
-  p.em2.peak_torque = S(2.18);         // 100 kgf peak (twice nominal current, saturating kt)
+  p.em2.continuous_torque = S(1.29);  // 59 kgf nominal at the output
+  p.em2.peak_torque = S(2.18);        // 100 kgf peak (twice nominal current, saturating kt)
   p.em2.gearbox_ratio = S(1);
   p.em2.gearbox_torque_limit = S(0);
 

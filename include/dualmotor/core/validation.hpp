@@ -16,13 +16,13 @@ namespace dualmotor {
 /// The range is an interval with open or closed ends; `note` (optional, static text) explains a
 /// constraint that involves other fields (e.g. "must be below em1.peak_torque").
 struct Issue {
-  const char* section = "";  ///< block or struct the field belongs to, e.g. "actuator"
-  const char* field = "";    ///< field name, e.g. "R1" or "em1.inertia"
-  double value = 0.0;        ///< offending value (may be non-finite)
-  double lo = 0.0;           ///< lower end of the valid range
-  double hi = 0.0;           ///< upper end of the valid range
-  bool lo_open = false;      ///< lower end excluded
-  bool hi_open = false;      ///< upper end excluded
+  const char* section = "";    ///< block or struct the field belongs to, e.g. "actuator"
+  const char* field = "";      ///< field name, e.g. "R1" or "em1.inertia"
+  double value = 0.0;          ///< offending value (may be non-finite)
+  double lo = 0.0;             ///< lower end of the valid range
+  double hi = 0.0;             ///< upper end of the valid range
+  bool lo_open = false;        ///< lower end excluded
+  bool hi_open = false;        ///< upper end excluded
   const char* note = nullptr;  ///< extra explanation, static storage, may be null
 
   /// Writes "section.field = value is outside the valid range [lo, hi) (note)" into `buf`.
@@ -35,10 +35,9 @@ struct Issue {
     format_bound(hi, hi_s, sizeof hi_s);
     const char* sep = (section != nullptr && section[0] != '\0') ? "." : "";
     return std::snprintf(buf, size, "%s%s%s = %.6g is outside the valid range %c%s, %s%c%s%s%s",
-                         section != nullptr ? section : "", sep, field, value,
-                         lo_open ? '(' : '[', lo_s, hi_s, hi_open ? ')' : ']',
-                         note != nullptr ? " (" : "", note != nullptr ? note : "",
-                         note != nullptr ? ")" : "");
+                         section != nullptr ? section : "", sep, field, value, lo_open ? '(' : '[',
+                         lo_s, hi_s, hi_open ? ')' : ']', note != nullptr ? " (" : "",
+                         note != nullptr ? note : "", note != nullptr ? ")" : "");
   }
 
  private:
@@ -60,13 +59,17 @@ class Validation {
 
   /// True when no problem was found.
   bool ok() const noexcept { return count_ == 0 && dropped_ == 0; }
+  /// Same as ok().
   explicit operator bool() const noexcept { return ok(); }
   /// Number of issues stored (at most kCapacity).
   std::size_t size() const noexcept { return count_; }
   /// Issues found beyond the capacity (reported, not stored).
   std::size_t dropped() const noexcept { return dropped_; }
+  /// Issue `i` (precondition: i < size()).
   const Issue& operator[](std::size_t i) const noexcept { return issues_[i]; }
+  /// First stored issue (range-for support).
   const Issue* begin() const noexcept { return issues_.data(); }
+  /// One past the last stored issue.
   const Issue* end() const noexcept { return issues_.data() + count_; }
 
   /// Records an issue unconditionally.
@@ -92,7 +95,8 @@ class Validation {
   }
   /// value > 0 and finite.
   template <typename T>
-  void positive(const char* section, const char* field, T value, const char* note = nullptr) noexcept {
+  void positive(const char* section, const char* field, T value,
+                const char* note = nullptr) noexcept {
     range(section, field, value, 0.0, kInf, true, true, note);
   }
   /// value >= 0 and finite.
@@ -103,7 +107,8 @@ class Validation {
   }
   /// value finite.
   template <typename T>
-  void finite(const char* section, const char* field, T value, const char* note = nullptr) noexcept {
+  void finite(const char* section, const char* field, T value,
+              const char* note = nullptr) noexcept {
     range(section, field, value, -kInf, kInf, true, true, note);
   }
   /// Appends every issue of `other`.
@@ -135,6 +140,7 @@ class Validation {
     return total;
   }
 
+  /// Infinity, for open-ended ranges.
   static constexpr double kInf = std::numeric_limits<double>::infinity();
 
  private:

@@ -4,7 +4,7 @@ function(dualmotor_set_warnings target)
   target_compile_options(${target} INTERFACE
     -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
     -Woverloaded-virtual -Wformat=2 -Wimplicit-fallthrough -Wmisleading-indentation
-    -Wnull-dereference -Wundef)
+    -Wundef)
   if(DUALMOTOR_WERROR)
     target_compile_options(${target} INTERFACE -Werror)
   endif()

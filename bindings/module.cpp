@@ -1,0 +1,9 @@
+// SPDX-License-Identifier: MIT
+// The extension module dualmotor._dualmotor; each area registers itself (bind_*).
+#include "common.hpp"
+
+PYBIND11_MODULE(_dualmotor, m) {
+  m.doc() = "dualmotor C++ core (use the `dualmotor` package, which re-exports this module)";
+  m.attr("__version__") = DUALMOTOR_VERSION_STRING;
+  dualmotor::py_bindings::bind_core(m);
+}

@@ -66,7 +66,10 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dualmotorConfig.cmake
         DESTINATION ${DUALMOTOR_CMAKE_DIR})
 
 # ---- everything else ----
-if(DUALMOTOR_BUILD_CLI OR DUALMOTOR_BUILD_EXAMPLES)
+# src/ holds the simulator-side library (scenarios, experiments) and the CLI; the tests, the
+# benchmarks and the Python module link that library when it is built.
+if(DUALMOTOR_BUILD_CLI OR DUALMOTOR_BUILD_EXAMPLES OR DUALMOTOR_BUILD_TESTS OR
+   DUALMOTOR_BUILD_PYTHON OR DUALMOTOR_BUILD_BENCHMARKS)
   add_subdirectory(src)
 endif()
 if(DUALMOTOR_BUILD_EXAMPLES)

@@ -59,8 +59,9 @@ class StructBinder {
                return self.cast<T>();
              }),
              "Keyword construction; omitted fields keep their defaults.");
-    cls_.def("to_dict", [fields](const py::object& self) { return to_dict(self, *fields); },
-             "The fields as a (nested) dict of plain Python values.");
+    cls_.def(
+        "to_dict", [fields](const py::object& self) { return to_dict(self, *fields); },
+        "The fields as a (nested) dict of plain Python values.");
     cls_.def_static(
         "from_dict",
         [fields](const py::dict& d) {
@@ -69,7 +70,8 @@ class StructBinder {
           apply(self, d, *fields);
           return self.cast<T>();
         },
-        py::arg("data"), "Builds an instance from a dict made by to_dict (unknown keys: TypeError).");
+        py::arg("data"),
+        "Builds an instance from a dict made by to_dict (unknown keys: TypeError).");
     cls_.def("__repr__", [fields, cname](const py::object& self) {
       std::string s = cname + "(";
       bool first = true;
@@ -86,14 +88,13 @@ class StructBinder {
     });
     cls_.def("__copy__", [](const T& self) { return T(self); });
     cls_.def("__deepcopy__", [](const T& self, const py::dict&) { return T(self); });
-    cls_.def(py::pickle(
-        [fields](const py::object& self) { return to_dict(self, *fields); },
-        [fields](const py::dict& d) {
-          T value{};
-          py::object self = py::cast(value);
-          apply(self, d, *fields);
-          return self.cast<T>();
-        }));
+    cls_.def(py::pickle([fields](const py::object& self) { return to_dict(self, *fields); },
+                        [fields](const py::dict& d) {
+                          T value{};
+                          py::object self = py::cast(value);
+                          apply(self, d, *fields);
+                          return self.cast<T>();
+                        }));
     return cls_;
   }
 

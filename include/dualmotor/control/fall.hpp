@@ -1,0 +1,416 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+/// @file
+/// Fall prevention (paper §IV.C, §V.B): fall detection on the output speed, the brake-force law
+/// `tau_B = (r/R2) m (g + a_d)`, EM2's speed loop `tau2 = k (v_ref - v0)`, and the arrest
+/// sequence (brake + EM2 + EM1 downward, then hand-over to EM1 in HF, then standstill).
+
+#include <cstdint>
+
+#include "dualmotor/control/brake.hpp"
+#include "dualmotor/core/kinematics.hpp"
+#include "dualmotor/core/params.hpp"
+#include "dualmotor/core/scalar.hpp"
+#include "dualmotor/core/validation.hpp"
+
+namespace dualmotor {
+
+/// Configuration of FallDetector.
+template <typename S = double>
+struct FallDetectorConfig {
+  S v_detect = S(0.90);        ///< downward output speed that signals a fall (magnitude) [m/s]
+  S hysteresis = S(0.05);      ///< hold band below v_detect: samples in it neither count nor
+                               ///< reset the debounce [m/s]
+  int min_periods = 2;         ///< consecutive counting periods needed [-], >= 1
+  S debounce_time = S(0.008);  ///< and at least this much time below -v_detect [s], >= 0
+
+  /// Appends every invalid field (prefix `section`).
+  void validate(Validation& v, const char* section) const noexcept {
+    v.range(section, "v_detect", v_detect, 0.0, 10.0, true, false);
+    v.range(section, "hysteresis", hysteresis, 0.0, static_cast<double>(v_detect), false, true,
+            "must be below v_detect");
+    v.range(section, "min_periods", min_periods, 1.0, 1000.0);
+    v.range(section, "debounce_time", debounce_time, 0.0, 1.0);
+  }
+  /// Every invalid field.
+  Validation validate() const noexcept {
+    Validation v;
+    validate(v, "fall_detector");
+    return v;
+  }
+};
+
+/// What FallDetector recorded when it fired.
+template <typename S = double>
+struct FallDetection {
+  bool detected = false;   ///< true once a fall was detected (latched until reset())
+  S time = S(0);           ///< time of detection (debounce complete) [s]
+  S crossing_time = S(0);  ///< time of the first sample below -v_detect of that run [s]
+  S speed = S(0);          ///< output speed at detection, < 0 (downward) [m/s]
+  S height = S(0);         ///< output position x0 at detection [m]
+};
+
+/// Detects a fall: the output moves down faster than `v_detect`, debounced.
+///
+/// A sample with `v0 <= -v_detect` counts (period count and time); a sample in the hold band
+/// `(-v_detect, -(v_detect - hysteresis)]` holds the count; any other sample (or a non-finite
+/// one) resets it. Detection when the count reaches `min_periods` AND the time counted reaches
+/// `debounce_time`; it is latched until reset(). Worst-case delay after the speed stays beyond
+/// the threshold: max(min_periods, ceil(debounce_time/dt)) periods.
+/// @see paper §V.B (detection at 0.90 m/s)
+template <typename S = double>
+class FallDetector {
+ public:
+  /// Uses the default configuration.
+  FallDetector() noexcept = default;
+  /// Uses `cfg` (should validate).
+  explicit FallDetector(const FallDetectorConfig<S>& cfg) noexcept : cfg_(cfg) {}
+  /// Forgets the detection and the debounce count.
+  void reset() noexcept {
+    det_ = FallDetection<S>{};
+    count_ = 0;
+    counted_time_ = S(0);
+    first_ = S(0);
+  }
+  /// Processes one period: output speed `v0` [m/s], position `x0` [m], clock `time` [s], period
+  /// `dt` [s]. @return true when a fall is detected (this period or before). @rt_safe
+  bool step(S v0, S x0, S time, S dt) noexcept {
+    if (det_.detected) return true;
+    const S release = -(cfg_.v_detect - cfg_.hysteresis);
+    if (is_finite(v0) && v0 <= -cfg_.v_detect) {
+      if (count_ == 0) first_ = time;
+      ++count_;
+      if (is_finite(dt) && dt > S(0)) counted_time_ += dt;
+      if (count_ >= cfg_.min_periods && counted_time_ >= cfg_.debounce_time) {
+        det_.detected = true;
+        det_.time = time;
+        det_.crossing_time = first_;
+        det_.speed = v0;
+        det_.height = x0;
+      }
+    } else if (!(is_finite(v0) && v0 <= release)) {
+      count_ = 0;
+      counted_time_ = S(0);
+    }
+    return det_.detected;
+  }
+  /// True once a fall was detected.
+  bool detected() const noexcept { return det_.detected; }
+  /// The detection record (valid when detected).
+  const FallDetection<S>& detection() const noexcept { return det_; }
+  /// Periods counted in the current run [-].
+  int count() const noexcept { return count_; }
+  /// The configuration.
+  const FallDetectorConfig<S>& config() const noexcept { return cfg_; }
+
+ private:
+  FallDetectorConfig<S> cfg_{};
+  FallDetection<S> det_{};
+  int count_ = 0;
+  S counted_time_ = S(0);
+  S first_ = S(0);
+};
+
+/// Configuration of BrakeLaw.
+template <typename S = double>
+struct BrakeLawConfig {
+  S a_d = S(1);            ///< desired deceleration of the patient [m/s^2]
+  bool max_force = false;  ///< true: ignore a_d and the mass, apply brake.max_torque
+
+  /// Appends every invalid field (prefix `section`).
+  void validate(Validation& v, const char* section) const noexcept {
+    v.range(section, "a_d", a_d, 0.0, 20.0, true, false);
+  }
+};
+
+/// Output of BrakeLaw.
+template <typename S = double>
+struct BrakeLawOutput {
+  S torque = S(0);         ///< brake torque to apply, within [0, brake.max_torque] [N m]
+  S force = S(0);          ///< strap force that torque holds, `R2 torque / r` [N]
+  S force_desired = S(0);  ///< `m (g + a_d)` before limiting [N]
+  bool saturated = false;  ///< true when the law asked for more than brake.max_torque
+  bool invalid = false;    ///< true when the mass was not finite or <= 0 (max torque applied)
+};
+
+/// Brake-force law `tau_B = (r/R2) m (g + a_d)`: the torque that decelerates a patient of mass
+/// m at a_d once EM2's line carries the whole load. @see paper eq. (brake)
+template <typename S = double>
+class BrakeLaw {
+ public:
+  /// Takes r, R2, g and brake.max_torque from `p`.
+  BrakeLaw(const BrakeLawConfig<S>& cfg, const ActuatorParams<S>& p) noexcept
+      : cfg_(cfg), r_(p.r), R2_(p.R2), g_(p.g), max_(p.brake.max_torque) {}
+  /// Torque for patient mass `mass` [kg]. A non-finite or non-positive mass fails closed
+  /// (max torque, `invalid`). @rt_safe
+  BrakeLawOutput<S> torque(S mass) const noexcept {
+    BrakeLawOutput<S> o;
+    if (cfg_.max_force) {
+      o.torque = max_;
+      o.force_desired = R2_ * max_ / r_;
+    } else if (!(is_finite(mass) && mass > S(0))) {
+      o.torque = max_;
+      o.invalid = true;
+      o.force_desired = R2_ * max_ / r_;
+    } else {
+      o.force_desired = mass * (g_ + cfg_.a_d);
+      const S t = (r_ / R2_) * o.force_desired;
+      o.saturated = t > max_;
+      o.torque = o.saturated ? max_ : t;
+    }
+    o.force = R2_ * o.torque / r_;
+    return o;
+  }
+  /// The configuration.
+  const BrakeLawConfig<S>& config() const noexcept { return cfg_; }
+
+ private:
+  BrakeLawConfig<S> cfg_;
+  S r_, R2_, g_, max_;
+};
+
+/// Theoretical average arrest force `F = m (g + a)` [N] (paper Table "fall").
+template <typename S>
+constexpr S fall_arrest_force(S mass, S g, S a) noexcept {
+  return mass * (g + a);
+}
+/// Theoretical stopping distance `x = v^2 / (2 a)` from speed v at constant deceleration a [m].
+template <typename S>
+constexpr S fall_stopping_distance(S v, S a) noexcept {
+  return v * v / (S(2) * a);
+}
+
+/// Phases of the fall arrest sequence.
+enum class FallPhase : std::uint8_t {
+  kIdle = 0,      ///< not arresting (start() not called since reset)
+  kBraking = 1,   ///< brake slipping at the law's torque, EM2 speed loop, EM1 driven downward
+  kHandOver = 2,  ///< EM2 stopped: brake fully closed (HF), EM1 decelerates the output at a_d
+  kStopped = 3,   ///< output at rest, held by EM1 (velocity 0) and the closed brake
+};
+
+/// Name of a FallPhase ("Braking", ...).
+inline const char* to_string(FallPhase p) noexcept {
+  switch (p) {
+    case FallPhase::kIdle:
+      return "Idle";
+    case FallPhase::kBraking:
+      return "Braking";
+    case FallPhase::kHandOver:
+      return "HandOver";
+    case FallPhase::kStopped:
+      return "Stopped";
+  }
+  return "?";
+}
+
+/// Configuration of FallArrest.
+template <typename S = double>
+struct FallArrestConfig {
+  BrakeLawConfig<S> law{};      ///< desired deceleration / max-force mode
+  S k = S(5);                   ///< EM2 speed-loop gain, `tau2 = k (v_ref - v0)` [N m s/m]
+  S em1_speed = S(750);         ///< EM1 downward speed while braking (magnitude) [rad/s]
+  S em1_max_accel = S(14000);   ///< EM1 acceleration it can follow in HF [rad/s^2]
+  S w2_stop = S(2);             ///< |w2| below which EM2 counts as stopped [rad/s]
+  S stop_time = S(0.02);        ///< ... for this long (the brake sticks) [s]
+  S v_rest = S(0.005);          ///< |v0| below which the output counts as at rest [m/s]
+  S rest_time = S(0.1);         ///< ... for this long, after EM1's ramp reached 0 [s]
+  S max_braking_time = S(1.5);  ///< after this long in Braking the brake closes fully [s]
+
+  /// Values for an actuator: EM1 at 95 % of its no-load speed, half of its peak torque for
+  /// accelerating its own inertia.
+  static FallArrestConfig for_actuator(const ActuatorParams<S>& p) noexcept {
+    FallArrestConfig c;
+    c.em1_speed = S(0.95) * p.em1.no_load_speed();
+    c.em1_max_accel = S(0.5) * p.em1.usable_peak_torque() / p.em1.inertia;
+    return c;
+  }
+  /// Appends every invalid field (prefix `section`).
+  void validate(Validation& v, const char* section) const noexcept {
+    law.validate(v, section);
+    v.positive(section, "k", k);
+    v.non_negative(section, "em1_speed", em1_speed);
+    v.positive(section, "em1_max_accel", em1_max_accel);
+    v.positive(section, "w2_stop", w2_stop);
+    v.non_negative(section, "stop_time", stop_time);
+    v.positive(section, "v_rest", v_rest);
+    v.non_negative(section, "rest_time", rest_time);
+    v.positive(section, "max_braking_time", max_braking_time);
+  }
+  /// Every invalid field.
+  Validation validate() const noexcept {
+    Validation v;
+    validate(v, "fall_arrest");
+    return v;
+  }
+};
+
+/// Measurements FallArrest needs each period.
+template <typename S = double>
+struct FallArrestInput {
+  S v0 = S(0);  ///< output speed [m/s]
+  S w1 = S(0);  ///< EM1 speed [rad/s]
+  S w2 = S(0);  ///< EM2 speed [rad/s]
+};
+
+/// Commands and internal signals of FallArrest for one period.
+template <typename S = double>
+struct FallArrestOutput {
+  S em1_velocity = S(0);               ///< EM1 speed set-point [rad/s]
+  S em2_torque = S(0);                 ///< EM2 torque, within +-em2.peak_torque [N m]
+  S em2_torque_request = S(0);         ///< `k (v_ref - v0)` before the limit [N m]
+  S brake_torque = S(0);               ///< brake torque wanted [N m]
+  S brake_angle = S(0);                ///< servo angle for it [rad]
+  S v_ref = S(0);                      ///< EM2 loop's speed reference (HandOver: EM1 ramp's) [m/s]
+  FallPhase phase = FallPhase::kIdle;  ///< phase after this period
+  bool phase_changed = false;          ///< true in the period a new phase was entered
+  bool em2_saturated = false;          ///< EM2 torque limited this period
+  bool brake_saturated = false;        ///< the law asked for more than the brake can give
+};
+
+/// The fall arrest sequence (paper §IV.C, Fig. "fallSequence" b-d).
+///
+/// - Braking: brake torque from BrakeLaw (servo angle from the calibration); EM2
+///   `tau2 = k (v_ref - v0)`, `v_ref = v_det + a_d (t - t_det)` ramping up to 0 from the detected
+///   speed `v_det < 0` (in max-force mode v_ref = 0); EM1 driven downward at `em1_speed`, which
+///   reduces `|w2| = |R2 (v0/r - w1/R1)|` faster. When `|w2| < w2_stop` for `stop_time` (the
+///   brake sticks), or after `max_braking_time`, go to HandOver.
+/// - HandOver: brake at angle_max (HF); EM1's set-point ramps from its measured speed to 0 at
+///   `min(R1 a_d / r, em1_max_accel)`, so the output decelerates at about a_d; EM2 keeps
+///   `k (v_ref - v0)` with `v_ref = r w1_ref / R1` (zero while the brake sticks, it only helps if
+///   the brake slips). When the ramp is at 0 and `|v0| < v_rest` for `rest_time`: Stopped.
+/// - Stopped: EM1 velocity 0, brake at angle_max, EM2 torque 0.
+/// @see paper eqs. (brake), (fallEM2Eq)
+template <typename S = double>
+class FallArrest {
+ public:
+  /// Builds the sequence for actuator `p` with brake calibration `cal`.
+  FallArrest(const FallArrestConfig<S>& cfg, const ActuatorParams<S>& p,
+             const BrakeCalibration<S>& cal) noexcept
+      : cfg_(cfg), law_(cfg.law, p), kin_(p), cal_(cal), tau2_max_(p.em2.peak_torque) {}
+  /// Back to Idle.
+  void reset() noexcept {
+    phase_ = FallPhase::kIdle;
+    t_ = S(0);
+    phase_time_ = S(0);
+    v_det_ = S(0);
+    mass_ = S(0);
+    w1_ref_ = S(0);
+  }
+  /// Starts Braking from the detected speed `v_detect` [m/s] (< 0; a non-finite or non-negative
+  /// value is replaced by -0.9, the paper's threshold) with patient mass `mass` [kg] (a
+  /// non-finite or non-positive mass makes the brake fail closed at max torque).
+  void start(S v_detect, S mass) noexcept {
+    reset();
+    v_det_ = (is_finite(v_detect) && v_detect < S(0)) ? v_detect : S(-0.9);
+    mass_ = mass;
+    phase_ = FallPhase::kBraking;
+  }
+  /// One period. @rt_safe
+  FallArrestOutput<S> step(const FallArrestInput<S>& in, S dt) noexcept {
+    FallArrestOutput<S> o;
+    const S h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
+    const FallPhase before = phase_;
+    switch (phase_) {
+      case FallPhase::kIdle:
+        o.em1_velocity = S(0);
+        o.brake_torque = cal_.max_torque();
+        o.brake_angle = cal_.angle_max;
+        break;
+      case FallPhase::kBraking: {
+        t_ += h;
+        const BrakeLawOutput<S> b = law_.torque(mass_);
+        const bool timeout = t_ >= cfg_.max_braking_time;
+        o.brake_saturated = b.saturated;
+        if (timeout) {
+          o.brake_torque = cal_.max_torque();
+          o.brake_angle = cal_.angle_max;
+        } else {
+          o.brake_torque = b.torque;
+          const BrakeAngle<S> a = cal_.angle_for(b.torque);
+          o.brake_angle = a.angle;
+          o.brake_saturated = o.brake_saturated || a.saturated;
+        }
+        const S vr = cfg_.law.max_force ? S(0) : v_det_ + cfg_.law.a_d * t_;
+        o.v_ref = vr < S(0) ? vr : S(0);
+        o.em1_velocity = -cfg_.em1_speed;
+        em2_loop(in.v0, o);
+        const bool still = is_finite(in.w2) && std::abs(in.w2) < cfg_.w2_stop;
+        phase_time_ = still ? phase_time_ + h : S(0);
+        if ((still && phase_time_ >= cfg_.stop_time) || timeout) {
+          phase_ = FallPhase::kHandOver;
+          phase_time_ = S(0);
+          w1_ref_ = is_finite(in.w1) ? in.w1 : -cfg_.em1_speed;
+        }
+        break;
+      }
+      case FallPhase::kHandOver: {
+        t_ += h;
+        S rate = cfg_.em1_max_accel;  // max-force mode: as fast as EM1 can
+        if (!cfg_.law.max_force) {
+          const S wanted = kin_.R1 * cfg_.law.a_d / kin_.r;
+          if (wanted < rate) rate = wanted;
+        }
+        const S dw = rate * h;
+        w1_ref_ = w1_ref_ < -dw ? w1_ref_ + dw : (w1_ref_ > dw ? w1_ref_ - dw : S(0));
+        o.em1_velocity = w1_ref_;
+        o.v_ref = kin_.em1_contribution(w1_ref_);
+        o.brake_torque = cal_.max_torque();
+        o.brake_angle = cal_.angle_max;
+        em2_loop(in.v0, o);
+        const bool rest = w1_ref_ == S(0) && is_finite(in.v0) && std::abs(in.v0) < cfg_.v_rest;
+        phase_time_ = rest ? phase_time_ + h : S(0);
+        if (rest && phase_time_ >= cfg_.rest_time) {
+          phase_ = FallPhase::kStopped;
+          phase_time_ = S(0);
+        }
+        break;
+      }
+      case FallPhase::kStopped:
+        t_ += h;
+        o.em1_velocity = S(0);
+        o.brake_torque = cal_.max_torque();
+        o.brake_angle = cal_.angle_max;
+        break;
+    }
+    o.phase = phase_;
+    o.phase_changed = phase_ != before;
+    return o;
+  }
+  /// Current phase.
+  FallPhase phase() const noexcept { return phase_; }
+  /// Time since start() [s].
+  S elapsed() const noexcept { return t_; }
+  /// The detected speed the EM2 ramp starts from [m/s].
+  S detected_speed() const noexcept { return v_det_; }
+  /// The configuration.
+  const FallArrestConfig<S>& config() const noexcept { return cfg_; }
+
+ private:
+  void em2_loop(S v0, FallArrestOutput<S>& o) const noexcept {
+    // A non-finite speed gives a NaN request; clamp() maps NaN to the lower limit, which would
+    // push downward: use 0 instead (the brake does the arresting).
+    const S req = cfg_.k * (o.v_ref - v0);
+    o.em2_torque_request = req;
+    if (!is_finite(req)) {
+      o.em2_torque = S(0);
+      o.em2_saturated = true;
+      return;
+    }
+    o.em2_torque = clamp(req, -tau2_max_, tau2_max_);
+    o.em2_saturated = o.em2_torque != req;
+  }
+
+  FallArrestConfig<S> cfg_;
+  BrakeLaw<S> law_;
+  Kinematics<S> kin_;
+  BrakeCalibration<S> cal_;
+  S tau2_max_;
+  FallPhase phase_ = FallPhase::kIdle;
+  S t_ = S(0);
+  S phase_time_ = S(0);
+  S v_det_ = S(0);
+  S mass_ = S(0);
+  S w1_ref_ = S(0);
+};
+
+}  // namespace dualmotor

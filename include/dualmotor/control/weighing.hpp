@@ -1,0 +1,126 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+/// @file
+/// Patient weighing from the load cell in Transfer mode (the mass the fall brake law needs).
+
+#include <cmath>
+
+#include "dualmotor/core/scalar.hpp"
+#include "dualmotor/core/validation.hpp"
+
+namespace dualmotor {
+
+/// Configuration of Weighing.
+template <typename S = double>
+struct WeighingConfig {
+  S still_speed = S(0.01);  ///< |v0| below which the output counts as still [m/s]
+  S settle_time = S(0.5);   ///< stillness needed before samples are averaged [s]
+  int min_samples = 8;      ///< new load-cell samples needed for a valid estimate [-]
+  S max_sd = S(10);         ///< sample standard deviation above which the average is not valid
+                            ///< (the patient is moving in the harness) [N]
+  S tare_mass = S(0);       ///< mass of strap/harness/spreader bar hanging below the load cell,
+                            ///< subtracted from the result [kg]
+  S g = kGravity<S>;        ///< gravitational acceleration [m/s^2] (use the actuator's g)
+
+  /// Appends every invalid field (prefix `section`).
+  void validate(Validation& v, const char* section) const noexcept {
+    v.positive(section, "still_speed", still_speed);
+    v.non_negative(section, "settle_time", settle_time);
+    v.range(section, "min_samples", min_samples, 2.0, 1e6);
+    v.positive(section, "max_sd", max_sd);
+    v.non_negative(section, "tare_mass", tare_mass);
+    v.range(section, "g", g, 0.0, 100.0, true, false);
+  }
+  /// Every invalid field.
+  Validation validate() const noexcept {
+    Validation v;
+    validate(v, "weighing");
+    return v;
+  }
+};
+
+/// Result of Weighing after a period.
+template <typename S = double>
+struct WeighingResult {
+  bool valid = false;   ///< enough still, consistent samples averaged
+  S mass = S(0);        ///< `F_avg / g - tare_mass` [kg] (meaningful when valid)
+  S force_mean = S(0);  ///< mean of the averaged samples [N]
+  S force_sd = S(0);    ///< sample standard deviation of them [N]
+  int samples = 0;      ///< samples in the average [-]
+  S still_time = S(0);  ///< how long the output has been still [s]
+};
+
+/// Weighs the patient: averages the NEW load-cell samples taken while the output has been still
+/// (|v0| < still_speed) for settle_time. Motion (or a non-finite speed) clears the average and
+/// the validity; NaN/inf force samples are rejected (not averaged, counted in rejected()).
+/// The estimate is valid with at least min_samples samples and a standard deviation <= max_sd;
+/// an average of min_samples or more with a larger spread is discarded and restarted.
+/// Mass = mean force / g - tare_mass; nothing else is subtracted (the strap's own weight below
+/// the load cell is part of the tare).
+/// Running mean and variance by Welford's update (numerically stable, float-safe).
+template <typename S = double>
+class Weighing {
+ public:
+  /// Uses the default configuration.
+  Weighing() noexcept = default;
+  /// Uses `cfg` (should validate).
+  explicit Weighing(const WeighingConfig<S>& cfg) noexcept : cfg_(cfg) {}
+  /// Clears the average and the stillness timer.
+  void reset() noexcept {
+    res_ = WeighingResult<S>{};
+    mean_ = 0.0;
+    m2_ = 0.0;
+  }
+  /// One period: output speed `v0` [m/s], load-cell value `force` [N], `force_new` true when
+  /// the value was sampled since the previous period, period `dt` [s]. @rt_safe
+  const WeighingResult<S>& step(S v0, S force, bool force_new, S dt) noexcept {
+    const bool still = is_finite(v0) && std::abs(v0) < cfg_.still_speed;
+    if (!still) {
+      reset();
+      return res_;
+    }
+    if (is_finite(dt) && dt > S(0)) res_.still_time += dt;
+    if (res_.still_time < cfg_.settle_time || !force_new) return res_;
+    if (!is_finite(force)) {
+      ++rejected_;
+      return res_;
+    }
+    // Welford in double: a float accumulator would lose the mean's last digits over minutes.
+    const double x = static_cast<double>(force);
+    ++res_.samples;
+    const double d = x - mean_;
+    mean_ += d / res_.samples;
+    m2_ += d * (x - mean_);
+    res_.force_mean = static_cast<S>(mean_);
+    const double var = res_.samples > 1 ? m2_ / (res_.samples - 1) : 0.0;
+    res_.force_sd = static_cast<S>(std::sqrt(var));
+    res_.mass = static_cast<S>(mean_ / static_cast<double>(cfg_.g)) - cfg_.tare_mass;
+    res_.valid = res_.samples >= cfg_.min_samples && res_.force_sd <= cfg_.max_sd;
+    if (res_.samples >= cfg_.min_samples && !res_.valid) {
+      // Inconsistent (the patient moves in the harness): start a new average, keep stillness.
+      ++restarts_;
+      res_.samples = 0;
+      mean_ = 0.0;
+      m2_ = 0.0;
+    }
+    return res_;
+  }
+  /// The latest result.
+  const WeighingResult<S>& result() const noexcept { return res_; }
+  /// Non-finite samples rejected since construction [-].
+  int rejected() const noexcept { return rejected_; }
+  /// Averages discarded for too large a spread since construction [-].
+  int restarts() const noexcept { return restarts_; }
+  /// The configuration.
+  const WeighingConfig<S>& config() const noexcept { return cfg_; }
+
+ private:
+  WeighingConfig<S> cfg_{};
+  WeighingResult<S> res_{};
+  double mean_ = 0.0;
+  double m2_ = 0.0;
+  int rejected_ = 0;
+  int restarts_ = 0;
+};
+
+}  // namespace dualmotor

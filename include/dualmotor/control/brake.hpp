@@ -65,7 +65,7 @@ struct BrakeAngle {
 template <typename S = double>
 struct BrakeCalibration {
   S k = S(1.846);               ///< slope of the fit [N m/rad]
-  S angle_open = S(0.5236);     ///< fully open: pads clear of the disk, 30 deg [rad]
+  S angle_open = S(0.7854);     ///< fully open: pads clear of the disk, 45 deg [rad]
   S angle_contact = S(1.0472);  ///< pads touch the disk, zero torque, 60 deg [rad]
   S angle_max = S(2.618);       ///< fully closed, 150 deg [rad]
   ServoParams<S> servo{};       ///< the servo that drives the caliper

@@ -129,6 +129,7 @@ struct BrakeLawOutput {
   S torque = S(0);         ///< brake torque to apply, within [0, brake.max_torque] [N m]
   S force = S(0);          ///< strap force that torque holds, `R2 torque / r` [N]
   S force_desired = S(0);  ///< `m (g + a_d)` before limiting [N]
+  S torque_wanted = S(0);  ///< `(r/R2) m (g + a_d)` before limiting [N m]
   bool saturated = false;  ///< true when the law asked for more than brake.max_torque
   bool invalid = false;    ///< true when the mass was not finite or <= 0 (max torque applied)
 };
@@ -147,14 +148,17 @@ class BrakeLaw {
     BrakeLawOutput<S> o;
     if (cfg_.max_force) {
       o.torque = max_;
+      o.torque_wanted = max_;
       o.force_desired = R2_ * max_ / r_;
     } else if (!(is_finite(mass) && mass > S(0))) {
       o.torque = max_;
       o.invalid = true;
+      o.torque_wanted = max_;
       o.force_desired = R2_ * max_ / r_;
     } else {
       o.force_desired = mass * (g_ + cfg_.a_d);
       const S t = (r_ / R2_) * o.force_desired;
+      o.torque_wanted = t;
       o.saturated = t > max_;
       o.torque = o.saturated ? max_ : t;
     }
@@ -215,6 +219,7 @@ struct FallArrestConfig {
   S v_rest = S(0.005);          ///< |v0| below which the output counts as at rest [m/s]
   S rest_time = S(0.1);         ///< ... for this long, after EM1's ramp reached 0 [s]
   S max_braking_time = S(1.5);  ///< after this long in Braking the brake closes fully [s]
+  bool em2_feedforward = true;  ///< add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking
 
   /// Values for an actuator: EM1 at 95 % of its no-load speed, half of its peak torque for
   /// accelerating its own inertia.
@@ -257,7 +262,9 @@ template <typename S = double>
 struct FallArrestOutput {
   S em1_velocity = S(0);               ///< EM1 speed set-point [rad/s]
   S em2_torque = S(0);                 ///< EM2 torque, within +-em2.peak_torque [N m]
-  S em2_torque_request = S(0);         ///< `k (v_ref - v0)` before the limit [N m]
+  S em2_torque_request = S(0);         ///< feedforward + `k (v_ref - v0)` before the limit [N m]
+  S em2_feedforward = S(0);            ///< the feedforward part of the request [N m]
+  S brake_torque_estimate = S(0);      ///< brake torque at the servo's estimated angle [N m]
   S brake_torque = S(0);               ///< brake torque wanted [N m]
   S brake_angle = S(0);                ///< servo angle for it [rad]
   S v_ref = S(0);                      ///< EM2 loop's speed reference (HandOver: EM1 ramp's) [m/s]
@@ -270,8 +277,13 @@ struct FallArrestOutput {
 /// The fall arrest sequence (paper §IV.C, Fig. "fallSequence" b-d).
 ///
 /// - Braking: brake torque from BrakeLaw (servo angle from the calibration); EM2
-///   `tau2 = k (v_ref - v0)`, `v_ref = v_det + a_d (t - t_det)` ramping up to 0 from the detected
-///   speed `v_det < 0` (in max-force mode v_ref = 0); EM1 driven downward at `em1_speed`, which
+///   `tau2 = tau_ff + k (v_ref - v0)`, `v_ref = v_det + a_d (t - t_det)` ramping up to 0 from the
+///   detected speed `v_det < 0` (in max-force mode v_ref = 0). The feedforward
+///   `tau_ff = max(0, (r/R2) m (g + a_d) - tau_B,est)` (an addition to the paper's eq.
+///   (fallEM2Eq), on by default) lets EM2 take the share of the arrest torque the brake cannot
+///   give yet: the servo needs 0.1-0.2 s to close, and `tau_B,est` is the calibration's torque at
+///   the servo's rate-limited angle estimate (ServoTracker). EM1 is driven downward at
+///   `em1_speed`, which
 ///   reduces `|w2| = |R2 (v0/r - w1/R1)|` faster. When `|w2| < w2_stop` for `stop_time` (the
 ///   brake sticks), or after `max_braking_time`, go to HandOver.
 /// - HandOver: brake at angle_max (HF); EM1's set-point ramps from its measured speed to 0 at
@@ -286,7 +298,12 @@ class FallArrest {
   /// Builds the sequence for actuator `p` with brake calibration `cal`.
   FallArrest(const FallArrestConfig<S>& cfg, const ActuatorParams<S>& p,
              const BrakeCalibration<S>& cal) noexcept
-      : cfg_(cfg), law_(cfg.law, p), kin_(p), cal_(cal), tau2_max_(p.em2.peak_torque) {}
+      : cfg_(cfg),
+        law_(cfg.law, p),
+        kin_(p),
+        cal_(cal),
+        tau2_max_(p.em2.peak_torque),
+        servo_(cal.angle_open, cal.servo.max_speed) {}
   /// Back to Idle.
   void reset() noexcept {
     phase_ = FallPhase::kIdle;
@@ -299,8 +316,11 @@ class FallArrest {
   /// Starts Braking from the detected speed `v_detect` [m/s] (< 0; a non-finite or non-negative
   /// value is replaced by -0.9, the paper's threshold) with patient mass `mass` [kg] (a
   /// non-finite or non-positive mass makes the brake fail closed at max torque).
-  void start(S v_detect, S mass) noexcept {
+  /// `brake_angle` is where the servo is (estimated) at the start [rad], angle_open when
+  /// negative or non-finite.
+  void start(S v_detect, S mass, S brake_angle = S(-1)) noexcept {
     reset();
+    servo_.reset(brake_angle >= S(0) && is_finite(brake_angle) ? brake_angle : cal_.angle_open);
     v_det_ = (is_finite(v_detect) && v_detect < S(0)) ? v_detect : S(-0.9);
     mass_ = mass;
     phase_ = FallPhase::kBraking;
@@ -333,6 +353,11 @@ class FallArrest {
         const S vr = cfg_.law.max_force ? S(0) : v_det_ + cfg_.law.a_d * t_;
         o.v_ref = vr < S(0) ? vr : S(0);
         o.em1_velocity = -cfg_.em1_speed;
+        o.brake_torque_estimate = cal_.torque_at(servo_.step(o.brake_angle, h));
+        if (cfg_.em2_feedforward && !cfg_.law.max_force && !b.invalid) {
+          const S ff = b.torque_wanted - o.brake_torque_estimate;
+          o.em2_feedforward = ff > S(0) ? ff : S(0);
+        }
         em2_loop(in.v0, o);
         const bool still = is_finite(in.w2) && std::abs(in.w2) < cfg_.w2_stop;
         phase_time_ = still ? phase_time_ + h : S(0);
@@ -356,6 +381,7 @@ class FallArrest {
         o.v_ref = kin_.em1_contribution(w1_ref_);
         o.brake_torque = cal_.max_torque();
         o.brake_angle = cal_.angle_max;
+        o.brake_torque_estimate = cal_.torque_at(servo_.step(o.brake_angle, h));
         em2_loop(in.v0, o);
         const bool rest = w1_ref_ == S(0) && is_finite(in.v0) && std::abs(in.v0) < cfg_.v_rest;
         phase_time_ = rest ? phase_time_ + h : S(0);
@@ -389,7 +415,7 @@ class FallArrest {
   void em2_loop(S v0, FallArrestOutput<S>& o) const noexcept {
     // A non-finite speed gives a NaN request; clamp() maps NaN to the lower limit, which would
     // push downward: use 0 instead (the brake does the arresting).
-    const S req = cfg_.k * (o.v_ref - v0);
+    const S req = o.em2_feedforward + cfg_.k * (o.v_ref - v0);
     o.em2_torque_request = req;
     if (!is_finite(req)) {
       o.em2_torque = S(0);
@@ -405,6 +431,7 @@ class FallArrest {
   Kinematics<S> kin_;
   BrakeCalibration<S> cal_;
   S tau2_max_;
+  ServoTracker<S> servo_;
   FallPhase phase_ = FallPhase::kIdle;
   S t_ = S(0);
   S phase_time_ = S(0);

@@ -248,8 +248,8 @@ struct SimSpec {
       const double ratio = physics_rate / control_rate;
       if (!(ratio >= 1.0 - 1e-9) ||
           std::abs(ratio - std::round(ratio)) > 1e-6 * (ratio > 1.0 ? ratio : 1.0)) {
-        v.range(section, "physics_rate", physics_rate, control_rate, 1e6, false, false,
-                "must be an integer multiple of control_rate");
+        v.add(Issue{section, "physics_rate", physics_rate, control_rate, 1e6, false, false,
+                    "must be an integer multiple of control_rate"});
       }
     }
   }
@@ -345,7 +345,8 @@ struct Scenario {
 
   /// Every invalid field, each named by its path ("phases[2].duration", "patient.mass", ...)
   /// with its value and valid range. Also checks the cross-field rules: events in time order and
-  /// within the duration, nothing after a fall phase, a hanging patient has no phases.
+  /// within the duration, the phases within sim.duration, nothing after a fall phase, a hanging
+  /// patient has no phases.
   Validation validate() const noexcept {
     Validation v;
     patient.validate(v, "patient");
@@ -360,15 +361,18 @@ struct Scenario {
               "a hanging patient (patient.hanging = true) cannot have motion phases");
     }
     const std::size_t np = phase_count < kScenarioMaxPhases ? phase_count : kScenarioMaxPhases;
-    bool after_fall = false;
     for (std::size_t i = 0; i < np; ++i) {
       const char* sec = detail::kPhaseSections.names[i];
-      if (after_fall) {
-        v.range(sec, "kind", static_cast<int>(phases[i].kind), 0.0, 0.0, false, false,
-                "no phase can follow a fall: the body is free after it");
-      }
       phases[i].validate(v, sec);
-      if (phases[i].kind == PhaseKind::kFall) after_fall = true;
+      if (phases[i].kind == PhaseKind::kFall && i + 1 < np) {
+        v.range("scenario", "phase_count", static_cast<double>(np), 0.0, static_cast<double>(i + 1),
+                false, false, "no phase can follow a fall: the body is free after it");
+      }
+    }
+    const double motion = phase_start(np);
+    if (is_finite(motion) && is_finite(sim.duration) && motion > sim.duration * (1.0 + 1e-12)) {
+      v.range("sim", "duration", sim.duration, motion, 3600.0, false, false,
+              "shorter than the phases");
     }
     const std::size_t ne = event_count < kScenarioMaxEvents ? event_count : kScenarioMaxEvents;
     for (std::size_t i = 0; i < ne; ++i) {

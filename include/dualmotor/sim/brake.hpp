@@ -1,0 +1,141 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+/// @file
+/// The brake actuator: a hobby servo (transport delay, rate limit, angle range) pushing the
+/// caliper through a preloaded spring, and the true servo-angle -> brake-torque map.
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+#include "dualmotor/core/validation.hpp"
+
+namespace dualmotor::sim {
+
+/// Servo and caliper parameters. The torque map is monotone but not linear:
+///
+///     u = (angle - contact_angle) / (full_angle - contact_angle),  clipped to [0, 1]
+///     tau_k(angle) = max_torque [ p min(u / u_p, 1) + (1 - p) (u + kappa u^2) / (1 + kappa) ]
+///
+/// (`p` = preload_fraction, `u_p` = preload_span, `kappa` = progressive): once the pads touch, the
+/// linkage is rigid until the spring's preload is reached, then the spring's slightly
+/// progressive rate takes over. No hysteresis. The static capacity is `static_ratio tau_k`.
+/// @ingroup sim
+struct BrakeServoConfig {
+  double max_torque = 2.9;              ///< kinetic torque at full_angle and beyond [N m]
+  double static_ratio = 1.15;           ///< static / kinetic capacity [-] (>= 1)
+  double contact_angle = 0.6;           ///< servo angle at which the pads touch [rad]
+  double full_angle = 2.4;              ///< servo angle giving max_torque [rad]
+  double preload_fraction = 0.08;       ///< p: torque fraction reached at the preload [-]
+  double preload_span = 0.03;           ///< u_p: normalised travel to reach the preload [-]
+  double progressive = 0.35;            ///< kappa: progressive stiffness factor [-]
+  double angle_min = 0.0;               ///< servo travel, lower end [rad]
+  double angle_max = 3.14159265358979;  ///< servo travel, upper end [rad] (180 deg servo)
+  double rate_limit = 8.0;              ///< servo slew rate [rad/s] (DS3235SG ~0.13 s/60 deg)
+  double delay = 0.02;                  ///< transport delay command -> servo motion [s]
+  bool normally_closed = false;  ///< true: spring-applied (closes without power); false: opens
+  double initial_angle = 0.0;    ///< servo angle at t = 0 [rad]
+
+  /// Appends every invalid field.
+  void validate(Validation& v, const char* section) const noexcept {
+    v.positive(section, "max_torque", max_torque);
+    v.range(section, "static_ratio", static_ratio, 1.0, 3.0);
+    v.finite(section, "contact_angle", contact_angle);
+    v.range(section, "full_angle", full_angle, contact_angle, Validation::kInf, true, true,
+            "must be > contact_angle");
+    v.range(section, "preload_fraction", preload_fraction, 0.0, 1.0, false, true);
+    v.range(section, "preload_span", preload_span, 0.0, 1.0, true, false);
+    v.range(section, "progressive", progressive, 0.0, 10.0);
+    v.finite(section, "angle_min", angle_min);
+    v.range(section, "angle_max", angle_max, angle_min, Validation::kInf, true, true,
+            "must be > angle_min");
+    v.positive(section, "rate_limit", rate_limit);
+    v.range(section, "delay", delay, 0.0, 1.0);
+    v.range(section, "initial_angle", initial_angle, angle_min, angle_max);
+  }
+
+  /// True kinetic brake torque at servo angle `angle` [N m] (>= 0, monotone). @rt_safe
+  double torque_at(double angle) const noexcept {
+    double u = (angle - contact_angle) / (full_angle - contact_angle);
+    if (!(u > 0.0)) return 0.0;
+    if (u > 1.0) u = 1.0;
+    const double pre = preload_fraction * (u < preload_span ? u / preload_span : 1.0);
+    const double spring =
+        (1.0 - preload_fraction) * (u + progressive * u * u) / (1.0 + progressive);
+    return max_torque * (pre + spring);
+  }
+};
+
+/// Servo state: delayed command, rate-limited motion, the resulting brake capacity.
+/// @ingroup sim
+class BrakeServo {
+ public:
+  static constexpr std::size_t kDelaySlots = 256;  ///< commands remembered for the delay line
+
+  BrakeServo() = default;
+  /// Uses `cfg` (which should pass its validate()).
+  explicit BrakeServo(const BrakeServoConfig& cfg) noexcept : cfg_(cfg) { reset(); }
+
+  /// Servo at initial_angle, no command pending.
+  void reset() noexcept {
+    angle_ = clamp_angle(cfg_.initial_angle);
+    target_ = angle_;
+    head_ = 0;
+    count_ = 0;
+  }
+
+  /// A new angle command issued at time `t` [s] (clamped to the travel; NaN ignored). @rt_safe
+  void command(double t, double angle) noexcept {
+    if (!std::isfinite(angle)) return;
+    slots_[head_] = Slot{t, clamp_angle(angle)};
+    head_ = (head_ + 1) % kDelaySlots;
+    if (count_ < kDelaySlots) ++count_;
+  }
+
+  /// Moves the servo over [t, t + dt]; `powered` false freezes it (a limp hobby servo). @rt_safe
+  void step(double t, double dt, bool powered) noexcept {
+    // Newest command issued at or before t - delay (half a step of tolerance for round-off).
+    const double due = t - cfg_.delay + 0.5 * dt;
+    for (std::size_t k = 0; k < count_; ++k) {
+      const Slot& s = slots_[(head_ + kDelaySlots - 1 - k) % kDelaySlots];
+      if (s.t <= due) {
+        target_ = s.angle;
+        break;
+      }
+    }
+    if (!powered) return;
+    const double max_step = cfg_.rate_limit * dt;
+    const double d = target_ - angle_;
+    angle_ += d > max_step ? max_step : (d < -max_step ? -max_step : d);
+  }
+
+  /// Kinetic (slipping) capacity now [N m]; `powered` false: 0 (normally open) or max. @rt_safe
+  double kinetic_capacity(bool powered) const noexcept {
+    if (!powered) return cfg_.normally_closed ? cfg_.max_torque : 0.0;
+    return cfg_.torque_at(angle_);
+  }
+  /// Static (holding) capacity now, `static_ratio` times the kinetic one [N m]. @rt_safe
+  double static_capacity(bool powered) const noexcept {
+    return cfg_.static_ratio * kinetic_capacity(powered);
+  }
+  double angle() const noexcept { return angle_; }    ///< actual servo angle [rad]
+  double target() const noexcept { return target_; }  ///< delayed command being tracked [rad]
+  const BrakeServoConfig& config() const noexcept { return cfg_; }  ///< parameters
+
+ private:
+  struct Slot {
+    double t = 0.0;
+    double angle = 0.0;
+  };
+  double clamp_angle(double a) const noexcept {
+    return a < cfg_.angle_min ? cfg_.angle_min : (a > cfg_.angle_max ? cfg_.angle_max : a);
+  }
+  BrakeServoConfig cfg_{};
+  std::array<Slot, kDelaySlots> slots_{};
+  std::size_t head_ = 0;
+  std::size_t count_ = 0;
+  double angle_ = 0.0;
+  double target_ = 0.0;
+};
+
+}  // namespace dualmotor::sim

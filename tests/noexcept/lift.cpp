@@ -4,6 +4,7 @@
 #include <dualmotor/control/brake.hpp>
 #include <dualmotor/control/fall.hpp>
 #include <dualmotor/control/fsm.hpp>
+#include <dualmotor/control/lift_controller.hpp>
 #include <dualmotor/control/safety.hpp>
 #include <dualmotor/control/weighing.hpp>
 
@@ -44,6 +45,15 @@ S exercise() {
   Measurements<S> m;
   acc += mon.step(m, S(0.004)).active() ? S(1) : S(0);
   acc += safe_command(cal).brake_angle;
+
+  LiftController<S> lc(LiftConfig<S>::prototype());
+  OperatorInput<S> op;
+  op.request = Request::kSwitchToAssistance;
+  m.time = S(0.004);
+  m.encoder_stamp = m.time;
+  const Command<S> c = lc.step(m, op, S(0.004));
+  acc += c.em1_velocity + c.em2_torque + c.brake_angle + lc.status().x0;
+  acc += lc.configure(LiftConfig<S>::prototype()).ok() ? S(1) : S(0);
   return acc;
 }
 }  // namespace

@@ -45,7 +45,10 @@ add_library(dualmotor_dev_flags INTERFACE)
 dualmotor_set_warnings(dualmotor_dev_flags)
 if(DUALMOTOR_SANITIZE)
   target_compile_options(dualmotor_dev_flags INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+    # GCC's -Wmaybe-uninitialized gives false positives under the sanitizers' instrumentation
+    # (e.g. inside libstdc++'s <regex>); the normal build keeps it.
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   target_link_options(dualmotor_dev_flags INTERFACE -fsanitize=address,undefined)
 endif()
 

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <memory>
 
+#include "dualmotor/control/force_control.hpp"
+
 namespace dualmotor::sim {
 namespace {
 
@@ -198,7 +200,12 @@ const Identification& prototype_identification() {
   static const Identification id = [] {
     Identification r;
     const SimConfig cfg = prototype_sim_config(1);
-    r.friction = identify_friction(cfg, FrictionSweepOptions{});
+    // The offset runs use the EM1 speed the offset controller (c) will run at.
+    FrictionSweepOptions fo;
+    fo.em1_offset = ForceControlConfig<double>::preset(ForceAlgorithm::kFrictionCompOffset,
+                                                       prototype_params<double>())
+                        .em1_offset_speed;
+    r.friction = identify_friction(cfg, fo);
     r.brake = identify_brake(cfg, BrakeSweepOptions{});
     return r;
   }();

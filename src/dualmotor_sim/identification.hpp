@@ -22,12 +22,12 @@ struct FrictionSweepOptions {
   std::vector<double> speeds{0.005, 0.01, 0.02, 0.04, 0.07, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5};
   ///< output speed levels, each run up and down [m/s]
   std::vector<double> loads{100.0, 150.0, 250.0};  ///< constant strap loads [N] (150: paper)
-  double em1_offset = 60.0;                        ///< EM1 speed of the offset runs [rad/s]
-  double w_s = 1.0;         ///< tanh speed scale of the fitted model [rad/s] (paper: 1)
-  double settle = 0.6;      ///< time at each level before averaging [s]
-  double average = 0.5;     ///< averaging window [s]
-  double rate = 1000.0;     ///< rate of the test bench's EM2 speed loop [Hz]
-  std::uint64_t seed = 11;  ///< sensor-noise seed
+  double em1_offset = -600.0;  ///< EM1 speed of the offset runs (controller c's) [rad/s]
+  double w_s = 1.0;            ///< tanh speed scale of the fitted model [rad/s] (paper: 1)
+  double settle = 0.6;         ///< time at each level before averaging [s]
+  double average = 0.5;        ///< averaging window [s]
+  double rate = 1000.0;        ///< rate of the test bench's EM2 speed loop [Hz]
+  std::uint64_t seed = 11;     ///< sensor-noise seed
 };
 
 /// One steady-state point of the friction measurement.

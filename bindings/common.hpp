@@ -2,9 +2,13 @@
 #pragma once
 // Shared helpers for the binding modules: Validation -> ValueError, and a binder that gives a
 // plain parameter struct keyword construction, repr, equality, dict round trips and pickling.
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+#include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -31,6 +35,65 @@ inline void throw_if_invalid(const Validation& v) {
   if (!v.ok()) throw py::value_error(validation_message(v));
 }
 
+/// Every issue of `v` as a list of messages (empty when valid).
+inline std::vector<std::string> validation_list(const Validation& v) {
+  std::vector<std::string> out;
+  char buf[512];
+  for (const Issue& i : v) {
+    i.format(buf, sizeof buf);
+    out.emplace_back(buf);
+  }
+  if (v.dropped() > 0) out.emplace_back("(" + std::to_string(v.dropped()) + " more)");
+  return out;
+}
+
+/// Adds `validate() -> list[str]` and `check()` (ValueError) to a bound config class, given a
+/// function `Validation fn(const T&)`.
+template <typename T, typename Fn>
+void def_validation(py::class_<T>& cls, Fn fn) {
+  cls.def(
+      "validate", [fn](const T& self) { return validation_list(fn(self)); },
+      "Every problem as a message naming the field, its value and the valid range (empty list "
+      "when valid).");
+  cls.def(
+      "check", [fn](const T& self) { throw_if_invalid(fn(self)); },
+      "Raises ValueError listing every problem (field, value, valid range) when invalid.");
+}
+
+/// A one-dimensional C-contiguous double array from `obj` (TypeError when not convertible,
+/// ValueError naming `what` when not 1-D).
+inline py::array_t<double, py::array::c_style | py::array::forcecast> as_vector(
+    const py::handle& obj, const char* what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a) {
+    throw py::type_error(std::string(what) + " must be a sequence of numbers");
+  }
+  if (a.ndim() != 1) {
+    throw py::value_error(std::string(what) + " must be one-dimensional, got " +
+                          std::to_string(a.ndim()) + " dimensions");
+  }
+  return a;
+}
+
+/// repr() of a Python object or of a C++ value converted to Python.
+template <typename V>
+std::string repr_of(const V& value) {
+  return py::repr(py::cast(value)).template cast<std::string>();
+}
+
+/// A new 1-D double array of length n.
+inline py::array_t<double> new_vector(std::size_t n) {
+  return py::array_t<double>(static_cast<py::ssize_t>(n));
+}
+
+/// Checks that a time step is finite and > 0 (ValueError naming the argument).
+inline void check_dt(double dt, const char* name = "dt") {
+  if (!(std::isfinite(dt) && dt > 0.0)) {
+    throw py::value_error(std::string(name) + " = " + std::to_string(dt) +
+                          " is outside the valid range (0, inf)");
+  }
+}
+
 /// Binds a plain struct T: fields with docs, keyword constructor (unknown names raise
 /// TypeError), __repr__, __eq__, to_dict/from_dict (nested structs become nested dicts),
 /// pickling through the dict.
@@ -47,15 +110,35 @@ class StructBinder {
     return *this;
   }
 
+  /// A field exposed through getter/setter functions (e.g. text or fixed arrays).
+  template <typename Get, typename Set>
+  StructBinder& property(const char* name, Get get, Set set, const char* doc) {
+    cls_.def_property(name, get, set, doc);
+    fields_->push_back(name);
+    return *this;
+  }
+
+  /// A std::vector<E> field whose elements are bound structs (dicts in to_dict/from_dict).
+  template <typename E>
+  StructBinder& list_field(const char* name, std::vector<E> T::*member, const char* doc) {
+    cls_.def_readwrite(name, member, doc);
+    fields_->push_back(name);
+    (*element_types_)[name] = [](const py::handle& d) -> py::object {
+      return py::type::of<E>().attr("from_dict")(d);
+    };
+    return *this;
+  }
+
   py::class_<T>& cls() { return cls_; }
 
   py::class_<T>& finish() {
     auto fields = fields_;
+    auto elems = element_types_;
     const std::string cname = name_;
-    cls_.def(py::init([fields](const py::kwargs& kw) {
+    cls_.def(py::init([fields, elems](const py::kwargs& kw) {
                T value{};
                py::object self = py::cast(value);
-               apply(self, kw, *fields);
+               apply(self, kw, *fields, *elems);
                return self.cast<T>();
              }),
              "Keyword construction; omitted fields keep their defaults.");
@@ -64,10 +147,10 @@ class StructBinder {
         "The fields as a (nested) dict of plain Python values.");
     cls_.def_static(
         "from_dict",
-        [fields](const py::dict& d) {
+        [fields, elems](const py::dict& d) {
           T value{};
           py::object self = py::cast(value);
-          apply(self, d, *fields);
+          apply(self, d, *fields, *elems);
           return self.cast<T>();
         },
         py::arg("data"),
@@ -89,31 +172,38 @@ class StructBinder {
     cls_.def("__copy__", [](const T& self) { return T(self); });
     cls_.def("__deepcopy__", [](const T& self, const py::dict&) { return T(self); });
     cls_.def(py::pickle([fields](const py::object& self) { return to_dict(self, *fields); },
-                        [fields](const py::dict& d) {
+                        [fields, elems](const py::dict& d) {
                           T value{};
                           py::object self = py::cast(value);
-                          apply(self, d, *fields);
+                          apply(self, d, *fields, *elems);
                           return self.cast<T>();
                         }));
     return cls_;
   }
 
  private:
+  using ElementTypes = std::map<std::string, std::function<py::object(const py::handle&)>>;
+
+  static py::object plain(const py::object& v) {
+    if (py::hasattr(v, "to_dict")) return v.attr("to_dict")();
+    if (py::hasattr(v, "name") && py::hasattr(v, "value") &&
+        py::hasattr(v.get_type(), "__members__")) {
+      return v.attr("name");  // enums by name: readable config files
+    }
+    if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+      py::list out;
+      for (auto item : v) out.append(plain(py::reinterpret_borrow<py::object>(item)));
+      return std::move(out);
+    }
+    return v;
+  }
   static py::dict to_dict(const py::object& self, const std::vector<std::string>& fields) {
     py::dict d;
-    for (const auto& f : fields) {
-      py::object v = self.attr(f.c_str());
-      if (py::hasattr(v, "to_dict")) {
-        d[f.c_str()] = v.attr("to_dict")();
-      } else if (py::hasattr(v, "name") && py::hasattr(v, "value")) {
-        d[f.c_str()] = v.attr("name");  // enums by name: readable config files
-      } else {
-        d[f.c_str()] = v;
-      }
-    }
+    for (const auto& f : fields) d[f.c_str()] = plain(self.attr(f.c_str()));
     return d;
   }
-  static void apply(py::object& self, const py::dict& d, const std::vector<std::string>& fields) {
+  static void apply(py::object& self, const py::dict& d, const std::vector<std::string>& fields,
+                    const ElementTypes& elems) {
     for (auto item : d) {
       const std::string key = py::str(item.first);
       bool known = false;
@@ -124,7 +214,16 @@ class StructBinder {
       }
       py::object current = self.attr(key.c_str());
       py::object value = py::reinterpret_borrow<py::object>(item.second);
-      if (py::isinstance<py::dict>(value) && py::hasattr(current, "from_dict")) {
+      const auto elem = elems.find(key);
+      if (elem != elems.end() &&
+          (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value))) {
+        py::list converted;
+        for (auto e : value) {
+          converted.append(py::isinstance<py::dict>(e) ? elem->second(e)
+                                                       : py::reinterpret_borrow<py::object>(e));
+        }
+        value = converted;
+      } else if (py::isinstance<py::dict>(value) && py::hasattr(current, "from_dict")) {
         value = current.get_type().attr("from_dict")(value);
       } else if (py::isinstance<py::str>(value) && py::hasattr(current, "name") &&
                  py::hasattr(current.get_type(), "__members__")) {
@@ -142,8 +241,13 @@ class StructBinder {
   py::class_<T> cls_;
   std::string name_;
   std::shared_ptr<std::vector<std::string>> fields_ = std::make_shared<std::vector<std::string>>();
+  std::shared_ptr<ElementTypes> element_types_ = std::make_shared<ElementTypes>();
 };
 
 void bind_core(py::module_& m);
+void bind_friction(py::module_& m);
+void bind_filters(py::module_& m);
+void bind_control(py::module_& m);
+void bind_sim(py::module_& m);
 
 }  // namespace dualmotor::py_bindings

@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
-// The extension module dualmotor._dualmotor; each area registers itself (bind_*).
+// The extension module dualmotor._dualmotor; each area registers itself (bind_*), in dependency
+// order so that signatures name the Python types.
 #include "common.hpp"
 
 PYBIND11_MODULE(_dualmotor, m) {
   m.doc() = "dualmotor C++ core (use the `dualmotor` package, which re-exports this module)";
   m.attr("__version__") = DUALMOTOR_VERSION_STRING;
   dualmotor::py_bindings::bind_core(m);
+  dualmotor::py_bindings::bind_friction(m);
+  dualmotor::py_bindings::bind_filters(m);
 }

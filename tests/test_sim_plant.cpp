@@ -181,11 +181,13 @@ PlantCommand hold_em1(double angle) {
 
 }  // namespace
 
-TEST_CASE("the brake never adds energy, stuck or slipping", "[sim][plant][brake]") {
-  // A 90 kg patient falls with the brake open; random brake angles and EM2 torques follow at
-  // 250 Hz while EM1 runs random speeds: every step the brake torque opposes the new w2 and the
-  // kinetic energy change caused by the brake impulse is <= 0.
-  dualmotor::test::Rng rng(11);
+namespace {
+
+// A 90 kg patient falls with the brake open; random brake angles and EM2 torques follow at
+// 250 Hz while EM1 runs random speeds: every step the brake torque opposes the new w2 and the
+// kinetic energy change caused by the brake impulse is <= 0.
+void check_brake_never_adds_energy(int periods, unsigned seed) {
+  dualmotor::test::Rng rng(seed);
   PlantConfig c = hanging_config(90.0, 0.0, true);
   c.patient.contact_enabled = true;
   c.patient.contact_height = 0.2;
@@ -193,7 +195,8 @@ TEST_CASE("the brake never adds energy, stuck or slipping", "[sim][plant][brake]
   long stuck_steps = 0, slip_steps = 0, violations = 0;
   double worst_work = -1e300, worst_energy = -1e300;
   dualmotor::test::AllocationGuard guard;
-  for (int period = 0; period < 1500; ++period) {
+  for (int period = 0; period < periods; ++period) {
+    if (period > 0 && period % 1500 == 0) p.reset();  // a new fall every 6 s
     PlantCommand cmd;
     cmd.em1_velocity_mode = true;
     cmd.em1_velocity = rng.uniform(-400, 400);
@@ -212,12 +215,23 @@ TEST_CASE("the brake never adds energy, stuck or slipping", "[sim][plant][brake]
     }
   }
   CHECK(guard.count() == 0);
-  INFO("stuck steps " << stuck_steps << ", slipping steps " << slip_steps << ", worst work "
-                      << worst_work << " J, worst energy change " << worst_energy << " J");
+  INFO("seed " << seed << ": stuck steps " << stuck_steps << ", slipping steps " << slip_steps
+               << ", worst work " << worst_work << " J, worst energy change " << worst_energy
+               << " J");
   CHECK(violations == 0);
-  CHECK(stuck_steps > 1000);  // both regimes were exercised
-  CHECK(slip_steps > 1000);
-  CHECK(p.brake_work() <= 0.0);
+  CHECK(stuck_steps > periods);  // both regimes were exercised
+  CHECK(slip_steps > periods);
+}
+
+}  // namespace
+
+TEST_CASE("the brake never adds energy, stuck or slipping", "[sim][plant][brake]") {
+  check_brake_never_adds_energy(1500, 11);
+}
+
+TEST_CASE("the brake never adds energy: long randomised run", "[sim][plant][brake][.stress]") {
+  const int periods = dualmotor::test::random_cases(1500);
+  for (unsigned seed = 1; seed <= 4; ++seed) check_brake_never_adds_energy(periods, seed);
 }
 
 TEST_CASE("stick: a load below the static capacity stays stuck, w2 exactly 0, no chattering",

@@ -121,6 +121,10 @@ TEMPLATE_TEST_CASE("each fault cause gives the safe command and the right cause,
        [](Measurements<S>& m, S&) { m.force = S(4000); }},  // 1.25 x 3118 = 3898 N
       {"time backwards", FaultCause::kClock, MeasurementField::kTime,
        [](Measurements<S>& m, S&) { m.time = m.time - S(0.1); }},
+      {"time jumps 5 s ahead (then back)", FaultCause::kClock, MeasurementField::kTime,
+       [](Measurements<S>& m, S&) { m.time = m.time + S(5); }},
+      {"time 1e30", FaultCause::kClock, MeasurementField::kTime,
+       [](Measurements<S>& m, S&) { m.time = S(1e30); }},
       {"encoder stamp in the future", FaultCause::kClock, MeasurementField::kEncoderStamp,
        [](Measurements<S>& m, S&) { m.encoder_stamp = m.time + S(0.01); }},
   };

@@ -170,6 +170,7 @@ struct SafetyConfig {
   int encoder_stale_periods = 5;  ///< encoder_stamp may repeat this many periods [-]
   S load_cell_max_age = S(0.25);  ///< oldest load-cell sample accepted (HX711 at 10 Hz: 0.1) [s]
   S clock_tolerance = S(1e-3);    ///< a stamp may lie this far ahead of `time` [s]
+  S max_time_jump = S(1);         ///< `time` may advance at most this much per period [s]
 
   /// Values for actuator `p`: force_max = 1.25 x the HF peak force.
   static SafetyConfig for_actuator(const ActuatorParams<S>& p) noexcept {
@@ -188,6 +189,8 @@ struct SafetyConfig {
     v.range(section, "encoder_stale_periods", encoder_stale_periods, 1.0, 1e6);
     v.positive(section, "load_cell_max_age", load_cell_max_age);
     v.non_negative(section, "clock_tolerance", clock_tolerance);
+    v.range(section, "max_time_jump", max_time_jump, static_cast<double>(dt_max), Validation::kInf,
+            false, true, "must be >= dt_max");
   }
   /// Every invalid field.
   Validation validate() const noexcept {
@@ -201,7 +204,8 @@ struct SafetyConfig {
 ///
 /// Checks, in order (the first failing one is the period's cause): every field finite (time,
 /// theta1, theta2, w1, w2, encoder_stamp, force, force_stamp, dt); device fault bits; dt within
-/// [dt_min, dt_max]; time not going backwards and no stamp more than clock_tolerance ahead of
+/// [dt_min, dt_max]; time neither going backwards nor jumping ahead by more than
+/// max_time_jump, and no stamp more than clock_tolerance ahead of
 /// time; |w1|, |w2| within speed_factor x no-load speed; force within [-force_margin,
 /// force_max]; encoder_stamp advancing (stale after encoder_stale_periods repeats); load-cell
 /// age `time - force_stamp` <= load_cell_max_age (the load cell legitimately updates at only
@@ -219,7 +223,8 @@ class SafetyMonitor {
   void reset() noexcept {
     latched_ = SafetyFault{};
     current_ = SafetyFault{};
-    have_last_ = false;
+    have_time_ = false;
+    have_enc_ = false;
     last_time_ = S(0);
     last_enc_ = S(0);
     enc_repeats_ = 0;
@@ -265,19 +270,22 @@ class SafetyMonitor {
 
   SafetyFault check(const Measurements<S>& m, S dt) noexcept {
     using F = MeasurementField;
-    // History first (so that staleness keeps being tracked while a fault is latched).
-    int repeats = enc_repeats_;
-    if (is_finite(m.encoder_stamp)) {
-      repeats = (have_last_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
-    }
-    const bool time_back = have_last_ && is_finite(m.time) && m.time < last_time_;
+    // History first (so that staleness keeps being tracked while a fault is latched). The
+    // history follows the latest finite values, so a clock discontinuity (backwards, or a jump
+    // forward by more than max_time_jump) faults in the period it happens and healthy periods
+    // afterwards let a reset through (no permanent fault after one wild timestamp).
+    const bool time_back = have_time_ && is_finite(m.time) && m.time < last_time_;
+    const bool time_jump =
+        have_time_ && is_finite(m.time) && m.time > last_time_ + cfg_.max_time_jump;
     const S prev_time = last_time_;
-    if (is_finite(m.encoder_stamp) && is_finite(m.time)) {
-      // Keep the newest stamp seen, so a stamp jumping back counts as not advancing.
-      if (!have_last_ || m.encoder_stamp > last_enc_) last_enc_ = m.encoder_stamp;
-      if (!have_last_ || m.time > last_time_) last_time_ = m.time;
-      have_last_ = true;
-      enc_repeats_ = repeats;
+    if (is_finite(m.time)) {
+      last_time_ = m.time;
+      have_time_ = true;
+    }
+    if (is_finite(m.encoder_stamp)) {
+      enc_repeats_ = (have_enc_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
+      last_enc_ = m.encoder_stamp;
+      have_enc_ = true;
     }
 
     const S vals[] = {m.time,          m.theta1, m.theta2,      m.w1, m.w2,
@@ -295,7 +303,7 @@ class SafetyMonitor {
     }
     if (dt < cfg_.dt_min) return make(FaultCause::kDtOutOfRange, F::kDt, dt, cfg_.dt_min);
     if (dt > cfg_.dt_max) return make(FaultCause::kDtOutOfRange, F::kDt, dt, cfg_.dt_max);
-    if (time_back) return make(FaultCause::kClock, F::kTime, m.time, prev_time);
+    if (time_back || time_jump) return make(FaultCause::kClock, F::kTime, m.time, prev_time);
     if (m.encoder_stamp > m.time + cfg_.clock_tolerance) {
       return make(FaultCause::kClock, F::kEncoderStamp, m.encoder_stamp, m.time);
     }
@@ -324,7 +332,8 @@ class SafetyMonitor {
   S w1_max_, w2_max_;
   SafetyFault latched_{};
   SafetyFault current_{};
-  bool have_last_ = false;
+  bool have_time_ = false;
+  bool have_enc_ = false;
   S last_time_ = S(0);
   S last_enc_ = S(0);
   int enc_repeats_ = 0;

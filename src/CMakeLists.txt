@@ -32,6 +32,7 @@ find_package(CLI11 REQUIRED)
 add_executable(dualmotor_cli main.cpp)
 set_target_properties(dualmotor_cli PROPERTIES OUTPUT_NAME dualmotor)
 target_link_libraries(dualmotor_cli PRIVATE dualmotor::dualmotor dualmotor_sim dualmotor_dev_flags
+                      nlohmann_json::nlohmann_json
                       CLI11::CLI11)
 install(TARGETS dualmotor_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

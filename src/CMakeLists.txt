@@ -37,5 +37,6 @@ target_link_libraries(dualmotor_cli PRIVATE dualmotor::dualmotor dualmotor_sim d
 install(TARGETS dualmotor_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(DUALMOTOR_BUILD_TESTS)
+  enable_testing()  # the root enables testing only after adding src/
   include(${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.cmake)
 endif()

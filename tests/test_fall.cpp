@@ -402,10 +402,11 @@ TEST_CASE("fall arrest on the stick/slip plant: phases in order, standstill", "[
     CHECK(a_avg < a_cap);
     CHECK(a_avg > 0.5 * cs.a_d);
     // Where EM2's peak force covers m (g + a_d) the feedforward makes the arrest follow a_d from
-    // the detection on: the average deceleration is a_d within 20 %. (The paper's requirement,
+    // the detection on: the average deceleration is a_d within 10 % (without the feedforward,
+    // 68 kg at 2 m/s^2 reaches only 1.74 m/s^2 here). (The paper's requirement,
     // 0.40 m at 1 m/s^2, is unreachable from a 0.90 m/s detection: v^2/(2 a) = 0.405 m.)
     const double em2_force = p.R2 / p.r * p.em2.peak_torque;
-    if (cs.mass * (p.g + cs.a_d) <= em2_force) CHECK(std::abs(a_avg - cs.a_d) < 0.2 * cs.a_d);
+    if (cs.mass * (p.g + cs.a_d) <= em2_force) CHECK(std::abs(a_avg - cs.a_d) < 0.1 * cs.a_d);
     if (cs.a_d >= 2) CHECK(dist <= 0.40);
   }
 }

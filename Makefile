@@ -59,3 +59,8 @@ tidy: configure
 
 clean:
 	@rm -rf build
+
+## docs/results.md and docs/figures/ from the CLI's runs (the paper's experiments, simulated).
+.PHONY: results
+results: build
+	@bash scripts/results.sh $(DEV)

@@ -149,6 +149,7 @@ TEMPLATE_TEST_CASE("fall detector: a real fall is detected within the debounce b
     const double a = 7.0;  // net downward acceleration of a 90 kg patient with 200 N unloading
     double t_cross = -1;   // when the TRUE speed crosses -0.90 m/s
     double t_det = -1;
+    AllocationGuard g;
     for (int k = 0; k < 2000; ++k) {
       const double t = k * dt;
       const double v_true = -a * t;
@@ -159,6 +160,7 @@ TEMPLATE_TEST_CASE("fall detector: a real fall is detected within the debounce b
         break;
       }
     }
+    CHECK(g.count() == 0);
     REQUIRE(t_det > 0);
     const double bound_periods =
         std::max(double(c.min_periods), std::ceil(double(c.debounce_time) / dt - 1e-9));

@@ -66,7 +66,9 @@ template <typename S>
 Command<S> run_ok(LiftController<S>& lc, Stream<S>& s, int n,
                   const OperatorInput<S>& op = OperatorInput<S>{}) {
   Command<S> c;
+  AllocationGuard g;
   for (int k = 0; k < n; ++k) c = lc.step(s.next(), k == 0 ? op : OperatorInput<S>{}, S(0.004));
+  CHECK(g.count() == 0);
   return c;
 }
 

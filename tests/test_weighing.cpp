@@ -24,6 +24,7 @@ void run(Weighing<S>& w, double seconds, double v0, F force_of_sample, double t0
   const double dt = 0.004;
   const int n = static_cast<int>(std::lround(seconds / dt));
   double next = t0;
+  AllocationGuard g;
   for (int k = 0; k < n; ++k) {
     const double t = t0 + k * dt;
     bool fresh = false;
@@ -35,6 +36,7 @@ void run(Weighing<S>& w, double seconds, double v0, F force_of_sample, double t0
     }
     w.step(S(v0), f, fresh, S(dt));
   }
+  CHECK(g.count() == 0);
 }
 }  // namespace
 

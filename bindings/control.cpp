@@ -1,0 +1,870 @@
+// SPDX-License-Identifier: MIT
+// Bindings of include/dualmotor/actuator.hpp and include/dualmotor/control/: PID, force control,
+// brake calibration, fall detection/arrest, weighing, the mode FSM, safety, the lift controller.
+#include <dualmotor/actuator.hpp>
+#include <dualmotor/control/brake.hpp>
+#include <dualmotor/control/fall.hpp>
+#include <dualmotor/control/force_control.hpp>
+#include <dualmotor/control/fsm.hpp>
+#include <dualmotor/control/lift_controller.hpp>
+#include <dualmotor/control/pid.hpp>
+#include <dualmotor/control/safety.hpp>
+#include <dualmotor/control/weighing.hpp>
+
+#include "common.hpp"
+
+namespace dualmotor::py_bindings {
+
+namespace {
+
+using S = double;
+
+/// Text of a `format(char*, size_t)` message (Refusal, SafetyFault).
+template <typename T>
+std::string format_text(const T& x) {
+  char buf[512];
+  x.format(buf, sizeof buf);
+  return buf;
+}
+
+/// Validation of a struct that only has `validate(Validation&, section)`.
+template <typename T>
+Validation validate_in(const T& x, const char* section) {
+  Validation v;
+  x.validate(v, section);
+  return v;
+}
+
+void bind_actuator(py::module_& m) {
+  py::enum_<FaultFlag>(m, "FaultFlag", py::arithmetic(),
+                       "Fault bits reported in Measurements.faults (combine with |).")
+      .value("NONE", kFaultNone, "No fault")
+      .value("EM1_DRIVER", kFaultEm1Driver, "EM1's driver reports an error")
+      .value("EM2_DRIVER", kFaultEm2Driver, "EM2's driver reports an error")
+      .value("COMM_LOST", kFaultCommLost, "A transport timed out")
+      .value("BRAKE", kFaultBrake, "The brake servo reports a problem")
+      .value("POWER_LOSS", kFaultPowerLoss, "Supply lost or below its minimum")
+      .value("LOAD_CELL", kFaultLoadCell, "The load cell's amplifier reports an error")
+      .value("ENCODER", kFaultEncoder, "An encoder reports an error");
+
+  StructBinder<Measurements<S>>(m, "Measurements",
+                                "What the controller reads each period (SI units, stamped).")
+      .field("time", &Measurements<S>::time, "Controller clock at this step [s]")
+      .field("theta1", &Measurements<S>::theta1, "EM1 angle, positive lifts [rad]")
+      .field("theta2", &Measurements<S>::theta2, "EM2 angle, positive lifts [rad]")
+      .field("w1", &Measurements<S>::w1, "EM1 speed [rad/s]")
+      .field("w2", &Measurements<S>::w2, "EM2 speed [rad/s]")
+      .field("encoder_stamp", &Measurements<S>::encoder_stamp, "Encoder sample time [s]")
+      .field("force", &Measurements<S>::force, "Strap tension from the load cell [N]")
+      .field("force_stamp", &Measurements<S>::force_stamp, "Load-cell sample time [s]")
+      .field("faults", &Measurements<S>::faults, "FaultFlag bits (int)")
+      .finish();
+
+  py::enum_<Em1Mode>(m, "Em1Mode", "Which EM1 set-point is active.")
+      .value("VELOCITY", Em1Mode::kVelocity, "Driver velocity loop tracks em1_velocity")
+      .value("TORQUE", Em1Mode::kTorque, "Driver current loop applies em1_torque");
+
+  StructBinder<Command<S>>(m, "Command", "What the controller writes each period.")
+      .field("em1_mode", &Command<S>::em1_mode, "Em1Mode")
+      .field("em1_velocity", &Command<S>::em1_velocity, "EM1 speed set-point [rad/s]")
+      .field("em1_torque", &Command<S>::em1_torque, "EM1 torque set-point [N m]")
+      .field("em2_torque", &Command<S>::em2_torque, "EM2 torque set-point [N m]")
+      .field("brake_torque", &Command<S>::brake_torque, "Brake torque wanted (intent) [N m]")
+      .field("brake_angle", &Command<S>::brake_angle, "Brake servo angle command [rad]")
+      .finish();
+
+  py::enum_<IoStatus>(m, "IoStatus", "Result of an actuator read/write.")
+      .value("OK", IoStatus::kOk)
+      .value("TIMEOUT", IoStatus::kTimeout)
+      .value("ERROR", IoStatus::kError)
+      .value("NOT_OPEN", IoStatus::kNotOpen);
+}
+
+void bind_pid(py::module_& m) {
+  py::enum_<AntiWindup>(m, "AntiWindup", "PID anti-windup scheme.")
+      .value("NONE", AntiWindup::kNone, "Integrate always (comparison only)")
+      .value("CLAMPING", AntiWindup::kClamping, "Conditional integration")
+      .value("BACK_CALCULATION", AntiWindup::kBackCalculation, "kb (u_limited - u) feedback");
+
+  {
+    StructBinder<PidConfig<S>> b(m, "PidConfig",
+                                 "PID parameters ([u] = output unit, [e] = error).");
+    b.field("kp", &PidConfig<S>::kp, "Proportional gain [u/e]")
+        .field("ki", &PidConfig<S>::ki, "Integral gain [u/(e s)]")
+        .field("kd", &PidConfig<S>::kd, "Derivative gain on the measurement [u s/e]")
+        .field("derivative_time_constant", &PidConfig<S>::derivative_time_constant,
+               "Derivative filter tau [s], 0 = unfiltered")
+        .field("output_min", &PidConfig<S>::output_min, "Lower output limit [u]")
+        .field("output_max", &PidConfig<S>::output_max, "Upper output limit [u]")
+        .field("anti_windup", &PidConfig<S>::anti_windup, "AntiWindup scheme")
+        .field("kb", &PidConfig<S>::kb, "Back-calculation gain [1/s]");
+    def_validation(b.finish(), [](const PidConfig<S>& c) { return c.validate(); });
+  }
+  StructBinder<PidOutput<S>>(m, "PidOutput", "Result of Pid.step.")
+      .field("output", &PidOutput<S>::output, "Limited output clamp(ff + p + i + d) [u]")
+      .field("p", &PidOutput<S>::p, "Proportional term [u]")
+      .field("i", &PidOutput<S>::i, "Integrator after the step [u]")
+      .field("d", &PidOutput<S>::d, "Derivative term -kd dy/dt (filtered) [u]")
+      .field("saturated", &PidOutput<S>::saturated, "The output was limited")
+      .field("input_rejected", &PidOutput<S>::input_rejected,
+             "Non-finite input, dt <= 0 or overflow: state held, last output repeated")
+      .finish();
+
+  py::class_<Pid<S>>(m, "Pid",
+                     "PID with feedforward, filtered derivative on the measurement, output limits, "
+                     "anti-windup and bumpless transfer.")
+      .def(py::init([](const PidConfig<S>& c) {
+             throw_if_invalid(c.validate());
+             return Pid<S>(c);
+           }),
+           py::arg("config") = PidConfig<S>{}, "ValueError when config is invalid.")
+      .def("reset", &Pid<S>::reset, "Integrator 0, derivative unprimed.")
+      .def("enable", &Pid<S>::enable, py::arg("current_output"),
+           "Bumpless enable: the next output equals current_output [u].")
+      .def("reset_to", &Pid<S>::reset_to, py::arg("output"), py::arg("measurement"),
+           "Bumpless transfer to `output` with the derivative primed at `measurement`.")
+      .def("step", &Pid<S>::step, py::arg("setpoint"), py::arg("measurement"),
+           py::arg("feedforward"), py::arg("dt"),
+           "One control period.\n\nParameters\n----------\nsetpoint : float\n    Reference [e].\n"
+           "measurement : float\n    Measured value [e].\nfeedforward : float\n    Added to the "
+           "output before limiting [u].\ndt : float\n    Period [s].\n\nReturns\n-------\n"
+           "PidOutput")
+      .def_property_readonly("integral", &Pid<S>::integral, "Integrator state [u]")
+      .def_property_readonly(
+          "last", [](const Pid<S>& p) { return p.last(); }, "Last output (PidOutput)")
+      .def_property_readonly(
+          "config", [](const Pid<S>& p) { return p.config(); }, "Parameters (a copy)")
+      .def("__repr__", [](const Pid<S>& p) {
+        return "Pid(integral=" + repr_of(p.integral()) + ", config=" + repr_of(p.config()) + ")";
+      });
+}
+
+void bind_force_control(py::module_& m) {
+  py::enum_<ForceAlgorithm>(m, "ForceAlgorithm", "Assistance force controllers (paper Fig. a-e).")
+      .value("OPEN_LOOP", ForceAlgorithm::kOpenLoop, "a) tau2 = F_d r / R2")
+      .value("FRICTION_COMP", ForceAlgorithm::kFrictionComp, "b) a + friction compensation")
+      .value("FRICTION_COMP_OFFSET", ForceAlgorithm::kFrictionCompOffset,
+             "c) b + EM1 nullspace speed offset")
+      .value("PID", ForceAlgorithm::kPid, "d) feedforward + PID on the load-cell force")
+      .value("DOB", ForceAlgorithm::kDob, "e) disturbance observer with a Q-filter")
+      .value("FRICTION_OFFSET_DOB", ForceAlgorithm::kFrictionOffsetDob, "b + c + e combined");
+  py::enum_<ForceFeedback>(m, "ForceFeedback", "Load-cell feedback of the force controller.")
+      .value("NONE", ForceFeedback::kNone, "Open loop (a, b, c)")
+      .value("PID", ForceFeedback::kPid, "d) PID on F_d - F_meas")
+      .value("DOB", ForceFeedback::kDob, "e) disturbance observer");
+
+  StructBinder<ForceControlInput<S>>(m, "ForceControlInput", "Inputs of ForceController.step.")
+      .field("force_desired", &ForceControlInput<S>::force_desired,
+             "Desired strap force F_d (unloading force) [N]")
+      .field("force_measured", &ForceControlInput<S>::force_measured, "Newest load-cell value [N]")
+      .field("force_age", &ForceControlInput<S>::force_age, "Age of that value [s]")
+      .field("force_new", &ForceControlInput<S>::force_new, "First period this value is seen")
+      .field("v0", &ForceControlInput<S>::v0, "Output speed [m/s]")
+      .field("w1", &ForceControlInput<S>::w1, "EM1 speed [rad/s]")
+      .field("w2", &ForceControlInput<S>::w2, "EM2 speed [rad/s]")
+      .finish();
+  StructBinder<ForceControlOutput<S>>(m, "ForceControlOutput", "Result of ForceController.step.")
+      .field("em2_torque", &ForceControlOutput<S>::em2_torque, "EM2 torque command [N m]")
+      .field("em1_velocity", &ForceControlOutput<S>::em1_velocity, "EM1 speed set-point [rad/s]")
+      .field("friction_torque", &ForceControlOutput<S>::friction_torque,
+             "Friction compensation included in em2_torque [N m]")
+      .field("feedback_force", &ForceControlOutput<S>::feedback_force,
+             "PID correction or DOB estimate d_hat, at the strap [N]")
+      .field("saturated", &ForceControlOutput<S>::saturated, "em2_torque was limited")
+      .field("invalid_input", &ForceControlOutput<S>::invalid_input,
+             "Non-finite input/dt or invalid config: safe output")
+      .field("force_stale", &ForceControlOutput<S>::force_stale,
+             "A new load-cell sample was older than max_force_age")
+      .field("feedback_updated", &ForceControlOutput<S>::feedback_updated,
+             "The PID/DOB consumed a load-cell sample this period")
+      .finish();
+  {
+    StructBinder<ForceControlConfig<S>> b(
+        m, "ForceControlConfig",
+        "Assistance force controller: any combination of friction compensation (b), EM1 "
+        "nullspace offset (c) and load-cell feedback (d PID / e DOB). Use preset().");
+    b.field("friction_compensation", &ForceControlConfig<S>::friction_compensation,
+            "b: add tau_f(w2, F_d) from `friction`")
+        .field("friction", &ForceControlConfig<S>::friction,
+               "TanhFriction at EM2's shaft (identify it)")
+        .field("nullspace_offset", &ForceControlConfig<S>::nullspace_offset,
+               "c: EM1 runs at em1_offset_speed (ramped)")
+        .field("em1_offset_speed", &ForceControlConfig<S>::em1_offset_speed,
+               "EM1 speed set-point with the offset on [rad/s]")
+        .field("em1_offset_ramp", &ForceControlConfig<S>::em1_offset_ramp,
+               "Rate limit of the EM1 set-point [rad/s^2]")
+        .field("em1_speed_limit", &ForceControlConfig<S>::em1_speed_limit,
+               "|EM1 set-point| limit [rad/s]")
+        .field("feedback", &ForceControlConfig<S>::feedback, "ForceFeedback kind")
+        .field("pid", &ForceControlConfig<S>::pid, "d: PidConfig in strap-force units [N/N]")
+        .field("dob_cutoff", &ForceControlConfig<S>::dob_cutoff, "e: Q-filter cut-off [Hz]")
+        .field("em2_torque_limit", &ForceControlConfig<S>::em2_torque_limit, "|tau2| limit [N m]")
+        .field("max_feedback_force", &ForceControlConfig<S>::max_feedback_force,
+               "|PID correction| and |d_hat| limit [N]")
+        .field("max_force_age", &ForceControlConfig<S>::max_force_age,
+               "Older load-cell samples are ignored [s]");
+    auto& cls = b.finish();
+    cls.def_static("preset", &ForceControlConfig<S>::preset, py::arg("algorithm"),
+                   py::arg("params"), "The configuration of a paper controller for `params`.");
+    def_validation(cls, [](const ForceControlConfig<S>& c) { return c.validate(); });
+  }
+  py::class_<ForceController<S>>(
+      m, "ForceController",
+      "Assistance force control of EM2 (and EM1's nullspace offset); see docs/force_control.md.")
+      .def(py::init([](const ForceControlConfig<S>& c, const ActuatorParams<S>& p) {
+             throw_if_invalid(c.validate());
+             throw_if_invalid(p.validate());
+             return ForceController<S>(c, Kinematics<S>(p));
+           }),
+           py::arg("config"), py::arg("params"), "ValueError when config or params are invalid.")
+      .def("reset", &ForceController<S>::reset, "Clears filters, integrators and ramps.")
+      .def("set_offset_active", &ForceController<S>::set_offset_active, py::arg("active"),
+           "Turns the EM1 nullspace offset on or off (ramped).")
+      .def_property_readonly("offset_active", &ForceController<S>::offset_active,
+                             "EM1 offset requested")
+      .def("step", &ForceController<S>::step, py::arg("inputs"), py::arg("dt"),
+           "One control period.\n\nParameters\n----------\ninputs : ForceControlInput\n"
+           "    Desired/measured force [N], speeds [m/s, rad/s].\ndt : float\n    Period [s].\n\n"
+           "Returns\n-------\nForceControlOutput\n    EM2 torque [N m], EM1 speed [rad/s], parts.")
+      .def_property_readonly("valid", &ForceController<S>::valid, "Configuration was valid")
+      .def_property_readonly("correction", &ForceController<S>::correction,
+                             "PID correction / DOB estimate at the strap [N]")
+      .def_property_readonly(
+          "config", [](const ForceController<S>& f) { return f.config(); }, "Parameters (a copy)")
+      .def("__repr__", [](const ForceController<S>& f) {
+        return "ForceController(correction=" + repr_of(f.correction()) +
+               ", config=" + repr_of(f.config()) + ")";
+      });
+}
+
+void bind_brake(py::module_& m) {
+  {
+    StructBinder<ServoParams<S>> b(m, "ServoParams", "Hobby servo (DS3235SG class) mapping.");
+    b.field("pulse_min_us", &ServoParams<S>::pulse_min_us, "Pulse width at angle 0 [us]")
+        .field("pulse_max_us", &ServoParams<S>::pulse_max_us, "Pulse width at angle_range [us]")
+        .field("angle_range", &ServoParams<S>::angle_range, "Mechanical range [rad]")
+        .field("max_speed", &ServoParams<S>::max_speed, "Slew rate assumed [rad/s]");
+    def_validation(b.finish(), [](const ServoParams<S>& c) { return validate_in(c, "servo"); });
+  }
+  StructBinder<ServoPulse<S>>(m, "ServoPulse", "Result of BrakeCalibration.pulse_for.")
+      .field("pulse_us", &ServoPulse<S>::pulse_us, "Pulse width to send [us]")
+      .field("limited", &ServoPulse<S>::limited, "Angle was outside [0, angle_range] or NaN")
+      .finish();
+  StructBinder<BrakeAngle<S>>(m, "BrakeAngle", "Result of BrakeCalibration.angle_for.")
+      .field("angle", &BrakeAngle<S>::angle, "Servo angle to command [rad]")
+      .field("saturated", &BrakeAngle<S>::saturated, "tau_B exceeded the capacity")
+      .field("invalid", &BrakeAngle<S>::invalid, "tau_B was NaN (fail closed)")
+      .finish();
+  {
+    StructBinder<BrakeCalibration<S>> b(
+        m, "BrakeCalibration",
+        "Linear servo-angle <-> brake-torque calibration tau_B = k (angle - angle_contact).");
+    b.field("k", &BrakeCalibration<S>::k, "Slope [N m/rad]")
+        .field("angle_open", &BrakeCalibration<S>::angle_open, "Fully open [rad]")
+        .field("angle_contact", &BrakeCalibration<S>::angle_contact, "Pads touch [rad]")
+        .field("angle_max", &BrakeCalibration<S>::angle_max, "Fully closed [rad]")
+        .field("servo", &BrakeCalibration<S>::servo, "ServoParams");
+    auto& cls = b.finish();
+    def_validation(cls, [](const BrakeCalibration<S>& c) { return c.validate(); });
+    cls.def_static("for_brake", &BrakeCalibration<S>::for_brake, py::arg("brake"),
+                   "Default angles with k from brake.max_torque.")
+        .def("max_torque", &BrakeCalibration<S>::max_torque, "k (angle_max - angle_contact) [N m]")
+        .def(
+            "torque_at",
+            [](const BrakeCalibration<S>& c, py::array_t<S> a) {
+              return py::vectorize([&c](S x) { return c.torque_at(x); })(a);
+            },
+            py::arg("angle"), "Brake torque [N m] at servo angle(s) [rad] (vectorised).")
+        .def("angle_for", &BrakeCalibration<S>::angle_for, py::arg("tau_B"),
+             "Servo angle for brake torque tau_B [N m] (BrakeAngle).")
+        .def("pulse_for", &BrakeCalibration<S>::pulse_for, py::arg("angle"),
+             "Servo pulse for an angle [rad] (ServoPulse).")
+        .def("angle_for_pulse", &BrakeCalibration<S>::angle_for_pulse, py::arg("pulse_us"),
+             "Angle [rad] of a pulse width [us].");
+  }
+  StructBinder<BrakeFit<S>>(m, "BrakeFit", "Result of fit_brake_calibration.")
+      .field("k", &BrakeFit<S>::k, "Fitted slope [N m/rad]")
+      .field("angle_contact", &BrakeFit<S>::angle_contact, "Fitted contact angle [rad]")
+      .field("rms_residual", &BrakeFit<S>::rms_residual, "RMS torque residual [N m]")
+      .field("used", &BrakeFit<S>::used, "Samples used (torque > min_torque)")
+      .field("ok", &BrakeFit<S>::ok, "False: too few usable samples or degenerate")
+      .finish();
+  m.def(
+      "fit_brake_calibration",
+      [](const py::handle& angles, const py::handle& torques, S min_torque) {
+        auto a = as_vector(angles, "angles");
+        auto t = as_vector(torques, "torques");
+        if (a.shape(0) != t.shape(0)) {
+          throw py::value_error("angles and torques must have the same length, got " +
+                                std::to_string(a.shape(0)) + " and " + std::to_string(t.shape(0)));
+        }
+        const S* ap = a.data();
+        const S* tp = t.data();
+        const auto n = static_cast<std::size_t>(a.shape(0));
+        py::gil_scoped_release release;
+        return fit_brake_calibration<S>(ap, tp, n, min_torque);
+      },
+      py::arg("angles"), py::arg("torques"), py::arg("min_torque") = 1e-3,
+      "Least-squares line torque = k (angle - angle_contact) through the samples with torque > "
+      "min_torque.\n\nParameters\n----------\nangles : array_like, shape (n,)\n    Servo angles "
+      "[rad].\ntorques : array_like, shape (n,)\n    Brake torques [N m].\nmin_torque : float\n"
+      "    Samples at or below it are ignored [N m].\n\nReturns\n-------\nBrakeFit");
+  py::class_<ServoTracker<S>>(m, "ServoTracker", "Rate-limited estimate of the servo angle.")
+      .def(py::init<S, S>(), py::arg("angle") = 0.0, py::arg("max_speed") = 8.055,
+           "Start angle [rad], slew rate [rad/s].")
+      .def("reset", &ServoTracker<S>::reset, py::arg("angle"), "Sets the angle [rad].")
+      .def("set_speed", &ServoTracker<S>::set_speed, py::arg("max_speed"), "Slew rate [rad/s].")
+      .def("step", &ServoTracker<S>::step, py::arg("command"), py::arg("dt"),
+           "Moves towards `command` [rad] by at most max_speed dt; returns the angle [rad].")
+      .def_property_readonly("angle", &ServoTracker<S>::angle, "Estimated angle [rad]")
+      .def("__repr__", [](const ServoTracker<S>& t) {
+        return "ServoTracker(angle=" + repr_of(t.angle()) + ")";
+      });
+}
+
+void bind_fall(py::module_& m) {
+  {
+    StructBinder<FallDetectorConfig<S>> b(m, "FallDetectorConfig", "Fall detection thresholds.");
+    b.field("v_detect", &FallDetectorConfig<S>::v_detect, "Downward speed of a fall [m/s]")
+        .field("hysteresis", &FallDetectorConfig<S>::hysteresis, "Hold band below v_detect [m/s]")
+        .field("min_periods", &FallDetectorConfig<S>::min_periods, "Consecutive periods [-]")
+        .field("debounce_time", &FallDetectorConfig<S>::debounce_time,
+               "Time below -v_detect needed [s]");
+    def_validation(b.finish(), [](const FallDetectorConfig<S>& c) { return c.validate(); });
+  }
+  StructBinder<FallDetection<S>>(m, "FallDetection", "A detected fall.")
+      .field("detected", &FallDetection<S>::detected, "Latched until reset()")
+      .field("time", &FallDetection<S>::time, "Detection time [s]")
+      .field("crossing_time", &FallDetection<S>::crossing_time, "First sample below [s]")
+      .field("speed", &FallDetection<S>::speed, "Output speed at detection, < 0 [m/s]")
+      .field("height", &FallDetection<S>::height, "Output position at detection [m]")
+      .finish();
+  py::class_<FallDetector<S>>(m, "FallDetector", "Debounced downward-speed fall detector.")
+      .def(py::init([](const FallDetectorConfig<S>& c) {
+             throw_if_invalid(c.validate());
+             return FallDetector<S>(c);
+           }),
+           py::arg("config") = FallDetectorConfig<S>{})
+      .def("reset", &FallDetector<S>::reset, "Clears the detection.")
+      .def("step", &FallDetector<S>::step, py::arg("v0"), py::arg("x0"), py::arg("time"),
+           py::arg("dt"),
+           "One period: output speed v0 [m/s], position x0 [m], time [s], dt [s]; returns True "
+           "once a fall is detected (latched).")
+      .def_property_readonly("detected", &FallDetector<S>::detected, "A fall was detected")
+      .def_property_readonly(
+          "detection", [](const FallDetector<S>& d) { return d.detection(); }, "FallDetection")
+      .def_property_readonly("count", &FallDetector<S>::count, "Consecutive counting periods")
+      .def_property_readonly(
+          "config", [](const FallDetector<S>& d) { return d.config(); }, "Parameters (a copy)")
+      .def("__repr__", [](const FallDetector<S>& d) {
+        return "FallDetector(detected=" + repr_of(d.detected()) + ", count=" + repr_of(d.count()) +
+               ")";
+      });
+
+  {
+    StructBinder<BrakeLawConfig<S>> b(m, "BrakeLawConfig", "Brake-force law settings.");
+    b.field("a_d", &BrakeLawConfig<S>::a_d, "Desired deceleration [m/s^2]")
+        .field("max_force", &BrakeLawConfig<S>::max_force, "Apply brake.max_torque instead");
+    def_validation(b.finish(), [](const BrakeLawConfig<S>& c) { return validate_in(c, "law"); });
+  }
+  StructBinder<BrakeLawOutput<S>>(m, "BrakeLawOutput", "Result of BrakeLaw.torque.")
+      .field("torque", &BrakeLawOutput<S>::torque, "Brake torque to apply [N m]")
+      .field("force", &BrakeLawOutput<S>::force, "Strap force it holds R2 torque / r [N]")
+      .field("force_desired", &BrakeLawOutput<S>::force_desired, "m (g + a_d) [N]")
+      .field("torque_wanted", &BrakeLawOutput<S>::torque_wanted, "(r/R2) m (g + a_d) [N m]")
+      .field("saturated", &BrakeLawOutput<S>::saturated, "Asked for more than max_torque")
+      .field("invalid", &BrakeLawOutput<S>::invalid, "Mass not finite or <= 0 (max applied)")
+      .finish();
+  py::class_<BrakeLaw<S>>(m, "BrakeLaw",
+                          "tau_B = (r/R2) m (g + a_d), limited to brake.max_torque (paper eq. "
+                          "brake).")
+      .def(py::init([](const BrakeLawConfig<S>& c, const ActuatorParams<S>& p) {
+             throw_if_invalid(validate_in(c, "law"));
+             throw_if_invalid(p.validate());
+             return BrakeLaw<S>(c, p);
+           }),
+           py::arg("config"), py::arg("params"))
+      .def("torque", &BrakeLaw<S>::torque, py::arg("mass"),
+           "Brake torque for patient mass [kg] (BrakeLawOutput).")
+      .def_property_readonly(
+          "config", [](const BrakeLaw<S>& l) { return l.config(); }, "Parameters (a copy)")
+      .def("__repr__",
+           [](const BrakeLaw<S>& l) { return "BrakeLaw(config=" + repr_of(l.config()) + ")"; });
+  m.def("fall_arrest_force", &fall_arrest_force<S>, py::arg("mass"), py::arg("g"), py::arg("a"),
+        "m (g + a): strap force that decelerates mass [kg] at a [m/s^2] [N].");
+  m.def("fall_stopping_distance", &fall_stopping_distance<S>, py::arg("v"), py::arg("a"),
+        "v^2 / (2 a): distance to stop from v [m/s] at a [m/s^2] [m].");
+
+  py::enum_<FallPhase>(m, "FallPhase", "Phase of the fall arrest.")
+      .value("IDLE", FallPhase::kIdle, "Not arresting")
+      .value("BRAKING", FallPhase::kBraking, "Brake slipping, EM2 speed loop, EM1 downward")
+      .value("HAND_OVER", FallPhase::kHandOver, "EM2 stopped: brake closed, EM1 decelerates")
+      .value("STOPPED", FallPhase::kStopped, "At rest, held by EM1 and the brake");
+  {
+    StructBinder<FallArrestConfig<S>> b(m, "FallArrestConfig", "Fall arrest sequence settings.");
+    b.field("law", &FallArrestConfig<S>::law, "BrakeLawConfig")
+        .field("k", &FallArrestConfig<S>::k, "EM2 speed-loop gain [N m s/m]")
+        .field("em1_speed", &FallArrestConfig<S>::em1_speed, "EM1 downward speed [rad/s]")
+        .field("em1_max_accel", &FallArrestConfig<S>::em1_max_accel, "EM1 accel in HF [rad/s^2]")
+        .field("w2_stop", &FallArrestConfig<S>::w2_stop, "|w2| counted as stopped [rad/s]")
+        .field("stop_time", &FallArrestConfig<S>::stop_time, "... for this long [s]")
+        .field("v_rest", &FallArrestConfig<S>::v_rest, "|v0| counted as at rest [m/s]")
+        .field("rest_time", &FallArrestConfig<S>::rest_time, "... for this long [s]")
+        .field("max_braking_time", &FallArrestConfig<S>::max_braking_time,
+               "Brake closes fully after this long [s]")
+        .field("em2_feedforward", &FallArrestConfig<S>::em2_feedforward,
+               "EM2 supplies the brake's missing share while the servo closes");
+    auto& cls = b.finish();
+    def_validation(cls, [](const FallArrestConfig<S>& c) { return c.validate(); });
+    cls.def_static("for_actuator", &FallArrestConfig<S>::for_actuator, py::arg("params"),
+                   "EM1 speed and acceleration from the actuator's EM1.");
+  }
+  StructBinder<FallArrestInput<S>>(m, "FallArrestInput", "Inputs of FallArrest.step.")
+      .field("v0", &FallArrestInput<S>::v0, "Output speed [m/s]")
+      .field("w1", &FallArrestInput<S>::w1, "EM1 speed [rad/s]")
+      .field("w2", &FallArrestInput<S>::w2, "EM2 speed [rad/s]")
+      .finish();
+  StructBinder<FallArrestOutput<S>>(m, "FallArrestOutput", "Result of FallArrest.step.")
+      .field("em1_velocity", &FallArrestOutput<S>::em1_velocity, "EM1 speed set-point [rad/s]")
+      .field("em2_torque", &FallArrestOutput<S>::em2_torque, "EM2 torque [N m]")
+      .field("em2_torque_request", &FallArrestOutput<S>::em2_torque_request,
+             "Before the limit [N m]")
+      .field("em2_feedforward", &FallArrestOutput<S>::em2_feedforward, "Feedforward part [N m]")
+      .field("brake_torque_estimate", &FallArrestOutput<S>::brake_torque_estimate,
+             "At the servo's estimated angle [N m]")
+      .field("brake_torque", &FallArrestOutput<S>::brake_torque, "Wanted [N m]")
+      .field("brake_angle", &FallArrestOutput<S>::brake_angle, "Servo angle for it [rad]")
+      .field("v_ref", &FallArrestOutput<S>::v_ref, "EM2 loop speed reference [m/s]")
+      .field("phase", &FallArrestOutput<S>::phase, "FallPhase after this period")
+      .field("phase_changed", &FallArrestOutput<S>::phase_changed, "A new phase was entered")
+      .field("em2_saturated", &FallArrestOutput<S>::em2_saturated, "EM2 torque limited")
+      .field("brake_saturated", &FallArrestOutput<S>::brake_saturated, "Law above capacity")
+      .finish();
+  py::class_<FallArrest<S>>(m, "FallArrest",
+                            "Fall arrest: brake law + EM2 speed loop + EM1 downward, then hand "
+                            "over to EM1 (HF) and stop (paper eqs. brake, fallEM2).")
+      .def(py::init([](const FallArrestConfig<S>& c, const ActuatorParams<S>& p,
+                       const BrakeCalibration<S>& cal) {
+             throw_if_invalid(c.validate());
+             throw_if_invalid(p.validate());
+             throw_if_invalid(cal.validate());
+             return FallArrest<S>(c, p, cal);
+           }),
+           py::arg("config"), py::arg("params"), py::arg("calibration"))
+      .def("reset", &FallArrest<S>::reset, "Back to Idle.")
+      .def("start", &FallArrest<S>::start, py::arg("v_detect"), py::arg("mass"),
+           py::arg("brake_angle") = -1.0,
+           "Starts braking: speed at detection (< 0) [m/s], patient mass [kg], current servo "
+           "angle [rad] (< 0: open).")
+      .def("step", &FallArrest<S>::step, py::arg("inputs"), py::arg("dt"),
+           "One period (FallArrestInput, dt [s]) -> FallArrestOutput.")
+      .def_property_readonly("phase", &FallArrest<S>::phase, "FallPhase")
+      .def_property_readonly("elapsed", &FallArrest<S>::elapsed, "Time since start [s]")
+      .def_property_readonly("detected_speed", &FallArrest<S>::detected_speed, "[m/s]")
+      .def_property_readonly(
+          "config", [](const FallArrest<S>& a) { return a.config(); }, "Parameters (a copy)")
+      .def("__repr__", [](const FallArrest<S>& a) {
+        return std::string("FallArrest(phase=") + to_string(a.phase()) +
+               ", elapsed=" + repr_of(a.elapsed()) + ")";
+      });
+}
+
+void bind_weighing(py::module_& m) {
+  {
+    StructBinder<WeighingConfig<S>> b(m, "WeighingConfig", "Patient weighing in Transfer.");
+    b.field("still_speed", &WeighingConfig<S>::still_speed, "|v0| counted as still [m/s]")
+        .field("settle_time", &WeighingConfig<S>::settle_time, "Stillness before averaging [s]")
+        .field("min_samples", &WeighingConfig<S>::min_samples, "Samples for a valid estimate")
+        .field("max_sd", &WeighingConfig<S>::max_sd, "Largest sample standard deviation [N]")
+        .field("tare_mass", &WeighingConfig<S>::tare_mass, "Harness below the load cell [kg]")
+        .field("g", &WeighingConfig<S>::g, "Gravitational acceleration [m/s^2]");
+    def_validation(b.finish(), [](const WeighingConfig<S>& c) { return c.validate(); });
+  }
+  StructBinder<WeighingResult<S>>(m, "WeighingResult", "Result of Weighing.step.")
+      .field("valid", &WeighingResult<S>::valid, "Enough still, consistent samples")
+      .field("mass", &WeighingResult<S>::mass, "F_avg / g - tare_mass [kg]")
+      .field("force_mean", &WeighingResult<S>::force_mean, "Mean of the samples [N]")
+      .field("force_sd", &WeighingResult<S>::force_sd, "Their standard deviation [N]")
+      .field("samples", &WeighingResult<S>::samples, "Samples in the average")
+      .field("still_time", &WeighingResult<S>::still_time, "Time still [s]")
+      .finish();
+  py::class_<Weighing<S>>(m, "Weighing", "Averages still load-cell samples into a mass.")
+      .def(py::init([](const WeighingConfig<S>& c) {
+             throw_if_invalid(c.validate());
+             return Weighing<S>(c);
+           }),
+           py::arg("config") = WeighingConfig<S>{})
+      .def("reset", &Weighing<S>::reset, "Clears the average.")
+      .def(
+          "step",
+          [](Weighing<S>& w, S v0, S force, bool force_new, S dt) {
+            return w.step(v0, force, force_new, dt);
+          },
+          py::arg("v0"), py::arg("force"), py::arg("force_new"), py::arg("dt"),
+          "One period: output speed [m/s], load-cell value [N], new-sample flag, dt [s] -> "
+          "WeighingResult.")
+      .def_property_readonly(
+          "result", [](const Weighing<S>& w) { return w.result(); }, "WeighingResult")
+      .def_property_readonly("rejected", &Weighing<S>::rejected, "Non-finite samples")
+      .def_property_readonly("restarts", &Weighing<S>::restarts, "Inconsistent averages")
+      .def_property_readonly(
+          "config", [](const Weighing<S>& w) { return w.config(); }, "Parameters (a copy)")
+      .def("__repr__",
+           [](const Weighing<S>& w) { return "Weighing(result=" + repr_of(w.result()) + ")"; });
+}
+
+void bind_fsm(py::module_& m) {
+  py::enum_<Mode>(m, "Mode", "Lift modes (paper Fig. stateMachine).")
+      .value("TRANSFER", Mode::kTransfer, "HF: brake closed, EM1 moves the patient")
+      .value("ASSISTANCE", Mode::kAssistance, "HS: brake open, EM2 controls the force")
+      .value("FALL_ARREST", Mode::kFallArrest, "Brake + EM2 + EM1 stop the patient")
+      .value("FALL_RECOVERY", Mode::kFallRecovery, "EM1 lifts back to the detection height")
+      .value("FAULT", Mode::kFault, "Safe hold: brake closed, EM1 at zero speed, EM2 0");
+  py::enum_<Event>(m, "Event", "FSM events (operator and measurement).")
+      .value("UP", Event::kUp)
+      .value("DOWN", Event::kDown)
+      .value("STOP", Event::kStop)
+      .value("SWITCH_TO_ASSISTANCE", Event::kSwitchToAssistance)
+      .value("SWITCH_TO_TRANSFER", Event::kSwitchToTransfer)
+      .value("SET_UNLOADING_FORCE", Event::kSetUnloadingForce)
+      .value("SET_PATIENT_MASS", Event::kSetPatientMass)
+      .value("RESET", Event::kReset)
+      .value("FALL_DETECTED", Event::kFallDetected)
+      .value("EM2_STOPPED", Event::kEm2Stopped)
+      .value("AT_REST", Event::kAtRest)
+      .value("RECOVERY_DONE", Event::kRecoveryDone)
+      .value("FAULT_RAISED", Event::kFaultRaised);
+  py::enum_<Guard>(m, "Guard", "Transition guards.")
+      .value("NONE", Guard::kNone)
+      .value("ASSISTANCE_ALLOWED", Guard::kAssistanceAllowed)
+      .value("TRANSFER_ALLOWED", Guard::kTransferAllowed)
+      .value("UNLOADING_IN_RANGE", Guard::kUnloadingInRange)
+      .value("MASS_IN_RANGE", Guard::kMassInRange)
+      .value("FAULT_CLEARED", Guard::kFaultCleared);
+  py::class_<Transition>(m, "Transition", "One row of the FSM table.")
+      .def_readonly("from_mode", &Transition::from, "Mode the row applies to")
+      .def_readonly("event", &Transition::event, "Event")
+      .def_readonly("guard", &Transition::guard, "Guard")
+      .def_readonly("to_mode", &Transition::to, "Mode after")
+      .def("__repr__", [](const Transition& t) {
+        return std::string("Transition(") + to_string(t.from) + " --" + to_string(t.event) + " [" +
+               to_string(t.guard) + "]--> " + to_string(t.to) + ")";
+      });
+  m.def(
+      "transitions",
+      []() { return std::vector<Transition>(std::begin(kTransitions), std::end(kTransitions)); },
+      "The FSM table (list of Transition).");
+  m.def(
+      "fsm_mermaid",
+      []() {
+        const int n = write_mermaid(nullptr, 0);
+        std::string s(static_cast<std::size_t>(n) + 1, '\0');
+        write_mermaid(s.data(), s.size());
+        s.resize(static_cast<std::size_t>(n));
+        return s;
+      },
+      "The FSM as a Mermaid state diagram (docs/fsm.mmd).");
+
+  py::enum_<RefusalCode>(m, "RefusalCode", "Why a request was refused.")
+      .value("NONE", RefusalCode::kNone)
+      .value("NOT_ALLOWED_IN_MODE", RefusalCode::kNotAllowedInMode)
+      .value("ALREADY_IN_MODE", RefusalCode::kAlreadyInMode)
+      .value("STRAP_LOAD_EXCEEDS_HS", RefusalCode::kStrapLoadExceedsHs)
+      .value("MASS_UNKNOWN", RefusalCode::kMassUnknown)
+      .value("MASS_EXCEEDS_BRAKE", RefusalCode::kMassExceedsBrake)
+      .value("OUTPUT_MOVING", RefusalCode::kOutputMoving)
+      .value("LOAD_EXCEEDS_HOLD", RefusalCode::kLoadExceedsHold)
+      .value("UNLOADING_OUT_OF_RANGE", RefusalCode::kUnloadingOutOfRange)
+      .value("MASS_OUT_OF_RANGE", RefusalCode::kMassOutOfRange)
+      .value("FAULT_PERSISTS", RefusalCode::kFaultPersists);
+  StructBinder<Refusal>(m, "Refusal", "A refused request with its reason and numbers.")
+      .field("code", &Refusal::code, "RefusalCode")
+      .field("event", &Refusal::event, "The refused Event")
+      .field("mode", &Refusal::mode, "Mode it was refused in")
+      .field("value", &Refusal::value, "Offending quantity (N, kg, m/s by code)")
+      .field("limit", &Refusal::limit, "Limit it violated")
+      .field("lo", &Refusal::lo, "Lower end, for range refusals")
+      .finish()
+      .def_property_readonly("refused", &Refusal::refused, "code != NONE")
+      .def_property_readonly("message", &format_text<Refusal>, "Readable reason")
+      .def("__str__", &format_text<Refusal>);
+  {
+    StructBinder<FsmConfig<S>> b(m, "FsmConfig", "Guard limits of the mode FSM.");
+    b.field("hs_capacity", &FsmConfig<S>::hs_capacity, "HS line continuous force [N]")
+        .field("hold_capacity", &FsmConfig<S>::hold_capacity, "Brake + EM1 hold [N]")
+        .field("brake_force", &FsmConfig<S>::brake_force, "Kinetic brake force [N]")
+        .field("max_switch_speed", &FsmConfig<S>::max_switch_speed, "|v0| for Assistance [m/s]")
+        .field("mass_min", &FsmConfig<S>::mass_min, "Lightest patient [kg]")
+        .field("mass_max", &FsmConfig<S>::mass_max, "Heaviest patient [kg]")
+        .field("g", &FsmConfig<S>::g, "Gravitational acceleration [m/s^2]");
+    auto& cls = b.finish();
+    def_validation(cls, [](const FsmConfig<S>& c) { return c.validate(); });
+    cls.def_static("for_actuator", &FsmConfig<S>::for_actuator, py::arg("params"),
+                   "Limits computed from the actuator's capabilities.");
+  }
+  StructBinder<GuardInputs<S>>(m, "GuardInputs", "What the guards look at.")
+      .field("strap_force", &GuardInputs<S>::strap_force, "Load-cell value [N]")
+      .field("v0", &GuardInputs<S>::v0, "Output speed [m/s]")
+      .field("mass", &GuardInputs<S>::mass, "Patient mass in use [kg]")
+      .field("mass_known", &GuardInputs<S>::mass_known, "Mass from weighing or entry")
+      .field("value", &GuardInputs<S>::value, "The request's value (N or kg)")
+      .field("fault_present", &GuardInputs<S>::fault_present, "Safety still sees a cause")
+      .field("fault_value", &GuardInputs<S>::fault_value, "That cause's value")
+      .field("fault_limit", &GuardInputs<S>::fault_limit, "That cause's limit")
+      .finish();
+  StructBinder<FsmOutcome>(m, "FsmOutcome", "Result of ModeFsm.handle.")
+      .field("accepted", &FsmOutcome::accepted, "Transition taken")
+      .field("from_mode", &FsmOutcome::from, "Mode before")
+      .field("to_mode", &FsmOutcome::to, "Mode after")
+      .field("refusal", &FsmOutcome::refusal, "Why not")
+      .finish();
+  py::class_<ModeFsm<S>>(m, "ModeFsm", "Table-driven mode FSM with guards that give reasons.")
+      .def(py::init([](const FsmConfig<S>& c) {
+             throw_if_invalid(c.validate());
+             return ModeFsm<S>(c);
+           }),
+           py::arg("config") = FsmConfig<S>{})
+      .def("reset", &ModeFsm<S>::reset, py::arg("mode") = Mode::kTransfer, "Sets the mode.")
+      .def_property_readonly("mode", &ModeFsm<S>::mode, "Current Mode")
+      .def("handle", &ModeFsm<S>::handle, py::arg("event"), py::arg("inputs") = GuardInputs<S>{},
+           "Handles an Event with the guard inputs -> FsmOutcome.")
+      .def("check", &ModeFsm<S>::check, py::arg("guard"), py::arg("event"), py::arg("inputs"),
+           "Evaluates a guard without changing the mode -> Refusal.")
+      .def_property_readonly(
+          "config", [](const ModeFsm<S>& f) { return f.config(); }, "Parameters (a copy)")
+      .def("__repr__", [](const ModeFsm<S>& f) {
+        return std::string("ModeFsm(mode=") + to_string(f.mode()) + ")";
+      });
+}
+
+void bind_safety(py::module_& m) {
+  py::enum_<FaultCause>(m, "FaultCause", "Why the safety monitor latched a fault.")
+      .value("NONE", FaultCause::kNone)
+      .value("NON_FINITE", FaultCause::kNonFinite)
+      .value("EM1_OVERSPEED", FaultCause::kEm1Overspeed)
+      .value("EM2_OVERSPEED", FaultCause::kEm2Overspeed)
+      .value("FORCE_LOW", FaultCause::kForceLow)
+      .value("FORCE_HIGH", FaultCause::kForceHigh)
+      .value("DT_OUT_OF_RANGE", FaultCause::kDtOutOfRange)
+      .value("ENCODER_STALE", FaultCause::kEncoderStale)
+      .value("LOAD_CELL_STALE", FaultCause::kLoadCellStale)
+      .value("CLOCK", FaultCause::kClock)
+      .value("DEVICE_FAULT", FaultCause::kDeviceFault)
+      .value("INTERNAL", FaultCause::kInternal);
+  py::enum_<MeasurementField>(m, "MeasurementField", "Which measurement a fault is about.")
+      .value("NONE", MeasurementField::kNone)
+      .value("TIME", MeasurementField::kTime)
+      .value("THETA1", MeasurementField::kTheta1)
+      .value("THETA2", MeasurementField::kTheta2)
+      .value("W1", MeasurementField::kW1)
+      .value("W2", MeasurementField::kW2)
+      .value("ENCODER_STAMP", MeasurementField::kEncoderStamp)
+      .value("FORCE", MeasurementField::kForce)
+      .value("FORCE_STAMP", MeasurementField::kForceStamp)
+      .value("DT", MeasurementField::kDt);
+  StructBinder<SafetyFault>(m, "SafetyFault", "A safety fault with its cause and numbers.")
+      .field("cause", &SafetyFault::cause, "FaultCause")
+      .field("field", &SafetyFault::field, "MeasurementField")
+      .field("value", &SafetyFault::value, "Offending value")
+      .field("limit", &SafetyFault::limit, "The limit")
+      .field("faults", &SafetyFault::faults, "FaultFlag bits (DEVICE_FAULT)")
+      .finish()
+      .def_property_readonly("active", &SafetyFault::active, "cause != NONE")
+      .def_property_readonly("message", &format_text<SafetyFault>, "Readable cause")
+      .def("__str__", &format_text<SafetyFault>);
+  {
+    StructBinder<SafetyConfig<S>> b(m, "SafetyConfig", "Measurement checks.");
+    b.field("speed_factor", &SafetyConfig<S>::speed_factor, "|w| allowed / no-load speed [-]")
+        .field("force_margin", &SafetyConfig<S>::force_margin, "Load cell down to -margin [N]")
+        .field("force_max", &SafetyConfig<S>::force_max, "Load cell maximum [N]")
+        .field("dt_min", &SafetyConfig<S>::dt_min, "Shortest period [s]")
+        .field("dt_max", &SafetyConfig<S>::dt_max, "Longest period [s]")
+        .field("encoder_stale_periods", &SafetyConfig<S>::encoder_stale_periods,
+               "Repeated encoder stamps allowed [-]")
+        .field("load_cell_max_age", &SafetyConfig<S>::load_cell_max_age, "Oldest sample [s]")
+        .field("clock_tolerance", &SafetyConfig<S>::clock_tolerance, "Stamp ahead of time [s]");
+    auto& cls = b.finish();
+    def_validation(cls, [](const SafetyConfig<S>& c) { return c.validate(); });
+    cls.def_static("for_actuator", &SafetyConfig<S>::for_actuator, py::arg("params"),
+                   "force_max from the actuator's HF force.");
+  }
+  py::class_<SafetyMonitor<S>>(m, "SafetyMonitor",
+                               "Checks measurements; latches the first fault until reset.")
+      .def(py::init([](const SafetyConfig<S>& c, const ActuatorParams<S>& p) {
+             throw_if_invalid(c.validate());
+             throw_if_invalid(p.validate());
+             return SafetyMonitor<S>(c, p);
+           }),
+           py::arg("config"), py::arg("params"))
+      .def("reset", &SafetyMonitor<S>::reset, "Clears everything.")
+      .def(
+          "step",
+          [](SafetyMonitor<S>& s, const Measurements<S>& meas, S dt) { return s.step(meas, dt); },
+          py::arg("measurements"), py::arg("dt"), "Checks one period -> the latched SafetyFault.")
+      .def("raise_fault", &SafetyMonitor<S>::raise, py::arg("fault"), "Latches `fault`.")
+      .def("request_reset", &SafetyMonitor<S>::request_reset,
+           "Clears the latch unless the cause persists; returns True when cleared.")
+      .def_property_readonly(
+          "fault", [](const SafetyMonitor<S>& s) { return s.fault(); }, "Latched SafetyFault")
+      .def_property_readonly(
+          "current", [](const SafetyMonitor<S>& s) { return s.current(); },
+          "This period's SafetyFault")
+      .def_property_readonly("latched", &SafetyMonitor<S>::latched, "A fault is latched")
+      .def_property_readonly("w1_limit", &SafetyMonitor<S>::w1_limit, "[rad/s]")
+      .def_property_readonly("w2_limit", &SafetyMonitor<S>::w2_limit, "[rad/s]")
+      .def_property_readonly(
+          "config", [](const SafetyMonitor<S>& s) { return s.config(); }, "Parameters (a copy)")
+      .def("__repr__", [](const SafetyMonitor<S>& s) {
+        return "SafetyMonitor(fault=" + repr_of(s.fault()) + ")";
+      });
+  m.def("safe_command", &safe_command<S>, py::arg("calibration"),
+        "The safe-state Command: brake closed, EM1 velocity 0, EM2 torque 0.");
+}
+
+void bind_lift(py::module_& m) {
+  py::enum_<Request>(m, "Request", "Operator requests.")
+      .value("NONE", Request::kNone)
+      .value("UP", Request::kUp)
+      .value("DOWN", Request::kDown)
+      .value("STOP", Request::kStop)
+      .value("SWITCH_TO_ASSISTANCE", Request::kSwitchToAssistance)
+      .value("SWITCH_TO_TRANSFER", Request::kSwitchToTransfer)
+      .value("SET_UNLOADING_FORCE", Request::kSetUnloadingForce)
+      .value("SET_PATIENT_MASS", Request::kSetPatientMass)
+      .value("RESET", Request::kReset);
+  StructBinder<OperatorInput<S>>(m, "OperatorInput", "The operator's input this period.")
+      .field("request", &OperatorInput<S>::request, "Request, handled once")
+      .field("value", &OperatorInput<S>::value, "Its value (N or kg)")
+      .field("jog", &OperatorInput<S>::jog, "Transfer jog in [-1, 1] (+ = up)")
+      .finish();
+  py::enum_<SaturationFlag>(m, "SaturationFlag", py::arithmetic(),
+                            "Bits of LiftStatus.saturation: what was limited this period.")
+      .value("NONE", kSatNone)
+      .value("EM2_TORQUE", kSatEm2Torque)
+      .value("EM1_VELOCITY", kSatEm1Velocity)
+      .value("BRAKE_ANGLE", kSatBrakeAngle)
+      .value("BRAKE_TORQUE", kSatBrakeTorque)
+      .value("NON_FINITE", kSatNonFinite)
+      .value("FORCE_CONTROLLER", kSatForceController)
+      .value("BRAKE_LAW", kSatBrakeLaw)
+      .value("ARREST_EM2", kSatArrestEm2)
+      .value("JOG", kSatJog)
+      .value("RECOVERY_SPEED", kSatRecoverySpeed)
+      .value("EM1_TORQUE", kSatEm1Torque);
+  py::enum_<MassSource>(m, "MassSource", "Where the patient mass comes from.")
+      .value("NONE", MassSource::kNone)
+      .value("WEIGHED", MassSource::kWeighed)
+      .value("OPERATOR", MassSource::kOperator);
+  {
+    StructBinder<LiftConfig<S>> b(m, "LiftConfig",
+                                  "Everything the lift controller needs; use prototype().");
+    b.field("actuator", &LiftConfig<S>::actuator, "ActuatorParams")
+        .field("algorithm", &LiftConfig<S>::algorithm, "ForceAlgorithm of the preset (reported)")
+        .field("force", &LiftConfig<S>::force, "ForceControlConfig")
+        .field("brake", &LiftConfig<S>::brake, "BrakeCalibration")
+        .field("detector", &LiftConfig<S>::detector, "FallDetectorConfig")
+        .field("arrest", &LiftConfig<S>::arrest, "FallArrestConfig")
+        .field("weighing", &LiftConfig<S>::weighing, "WeighingConfig")
+        .field("safety", &LiftConfig<S>::safety, "SafetyConfig")
+        .field("fsm", &LiftConfig<S>::fsm, "FsmConfig")
+        .field("transfer_speed", &LiftConfig<S>::transfer_speed, "At jog = 1 [m/s]")
+        .field("recovery_speed", &LiftConfig<S>::recovery_speed, "FallRecovery limit [m/s]")
+        .field("recovery_gain", &LiftConfig<S>::recovery_gain, "Position loop gain [1/s]")
+        .field("recovery_tolerance", &LiftConfig<S>::recovery_tolerance, "Arrived within [m]")
+        .field("recovery_settle", &LiftConfig<S>::recovery_settle, "Still for this long [s]")
+        .field("unloading_force", &LiftConfig<S>::unloading_force, "After reset [N]")
+        .field("unloading_rate", &LiftConfig<S>::unloading_rate, "Set-point rate limit [N/s]")
+        .field("brake_settle_time", &LiftConfig<S>::brake_settle_time, "Brake settle wait [s]")
+        .field("em2_release_time", &LiftConfig<S>::em2_release_time, "EM2 torque ramp to 0 [s]");
+    auto& cls = b.finish();
+    def_validation(cls, [](const LiftConfig<S>& c) { return c.validate(); });
+    cls.def_static("prototype", &LiftConfig<S>::prototype,
+                   py::arg("algorithm") = ForceAlgorithm::kDob,
+                   "The prototype's configuration with the given assistance controller.");
+  }
+  StructBinder<LiftStatus<S>>(m, "LiftStatus", "What the lift controller did this period.")
+      .field("mode", &LiftStatus<S>::mode, "Mode after this period")
+      .field("controller", &LiftStatus<S>::controller, "Configured ForceAlgorithm")
+      .field("config_valid", &LiftStatus<S>::config_valid, "False: invalid config (Fault)")
+      .field("fault", &LiftStatus<S>::fault, "Latched SafetyFault")
+      .field("fault_present", &LiftStatus<S>::fault_present, "Safety check failed this period")
+      .field("power_loss_hazard", &LiftStatus<S>::power_loss_hazard,
+             "Power lost with a brake that opens without power")
+      .field("brake_holds_without_power", &LiftStatus<S>::brake_holds_without_power,
+             "BrakeParams.normally_closed")
+      .field("refusal", &LiftStatus<S>::refusal, "Last refused request")
+      .field("request_accepted", &LiftStatus<S>::request_accepted, "This period's request")
+      .field("patient_mass", &LiftStatus<S>::patient_mass, "Mass in use [kg]")
+      .field("mass_valid", &LiftStatus<S>::mass_valid, "Mass known")
+      .field("mass_source", &LiftStatus<S>::mass_source, "MassSource")
+      .field("weighing", &LiftStatus<S>::weighing, "WeighingResult")
+      .field("time", &LiftStatus<S>::time, "Measurement time [s]")
+      .field("x0", &LiftStatus<S>::x0, "Output position relative to reset [m]")
+      .field("v0", &LiftStatus<S>::v0, "Output speed [m/s]")
+      .field("force_desired", &LiftStatus<S>::force_desired, "Unloading set-point in use [N]")
+      .field("force_target", &LiftStatus<S>::force_target, "Unloading force requested [N]")
+      .field("force_measured", &LiftStatus<S>::force_measured, "Load-cell value [N]")
+      .field("em2_torque", &LiftStatus<S>::em2_torque, "EM2 torque commanded [N m]")
+      .field("em2_friction_torque", &LiftStatus<S>::em2_friction_torque,
+             "Friction compensation part [N m]")
+      .field("em2_feedback_force", &LiftStatus<S>::em2_feedback_force,
+             "PID correction / DOB estimate [N]")
+      .field("em2_feedforward", &LiftStatus<S>::em2_feedforward, "FallArrest EM2 ff [N m]")
+      .field("v_ref", &LiftStatus<S>::v_ref, "FallArrest EM2 speed reference [m/s]")
+      .field("brake_torque_desired", &LiftStatus<S>::brake_torque_desired, "Intent [N m]")
+      .field("brake_angle_estimate", &LiftStatus<S>::brake_angle_estimate, "Servo estimate [rad]")
+      .field("fall_phase", &LiftStatus<S>::fall_phase, "FallPhase")
+      .field("detection", &LiftStatus<S>::detection, "Last FallDetection")
+      .field("recovery_target", &LiftStatus<S>::recovery_target, "FallRecovery target [m]")
+      .field("engaging", &LiftStatus<S>::engaging, "Mode-change brake sequence running")
+      .field("saturation", &LiftStatus<S>::saturation, "SaturationFlag bits")
+      .finish();
+  py::class_<LiftController<S>>(
+      m, "LiftController",
+      "The prototype's controller: FSM + per-mode controllers + weighing + safety, one step per "
+      "control period (docs/lift_controller.md).")
+      .def(py::init([](const LiftConfig<S>& c) {
+             throw_if_invalid(c.validate());
+             return LiftController<S>(c);
+           }),
+           py::arg("config") = LiftConfig<S>::prototype(), "ValueError when config is invalid.")
+      .def(
+          "configure",
+          [](LiftController<S>& c, const LiftConfig<S>& cfg) {
+            throw_if_invalid(c.configure(cfg));
+          },
+          py::arg("config"),
+          "Replaces the configuration (Transfer or Fault mode only); ValueError and the old "
+          "configuration kept when refused.")
+      .def("reset", &LiftController<S>::reset, "Back to Transfer (x0 reference re-taken).")
+      .def("step", &LiftController<S>::step, py::arg("measurements"), py::arg("operator_input"),
+           py::arg("dt"),
+           "One control period.\n\nParameters\n----------\nmeasurements : Measurements\n"
+           "    Sensor values [rad, rad/s, N] with stamps [s].\noperator_input : OperatorInput\n"
+           "    Request, value and jog.\ndt : float\n    Control period [s].\n\nReturns\n-------\n"
+           "Command\n    Always finite and within limits; see `status` for what happened.")
+      .def_property_readonly(
+          "status", [](const LiftController<S>& c) { return c.status(); }, "LiftStatus (a copy)")
+      .def_property_readonly(
+          "config", [](const LiftController<S>& c) { return c.config(); }, "LiftConfig (a copy)")
+      .def("__repr__", [](const LiftController<S>& c) {
+        return std::string("LiftController(mode=") + to_string(c.status().mode) +
+               ", controller=" + repr_of(c.status().controller) + ")";
+      });
+}
+
+}  // namespace
+
+void bind_control(py::module_& m) {
+  bind_actuator(m);
+  bind_pid(m);
+  bind_force_control(m);
+  bind_brake(m);
+  bind_fall(m);
+  bind_weighing(m);
+  bind_fsm(m);
+  bind_safety(m);
+  bind_lift(m);
+}
+
+}  // namespace dualmotor::py_bindings

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 
 #include "dualmotor/core/validation.hpp"
 
@@ -82,24 +83,38 @@ class BrakeServo {
     target_ = angle_;
     head_ = 0;
     count_ = 0;
+    pending_ = 0;
+    ordered_ = true;
+    last_t_ = -std::numeric_limits<double>::infinity();
+    last_due_ = -std::numeric_limits<double>::infinity();
   }
 
   /// A new angle command issued at time `t` [s] (clamped to the travel; NaN ignored). @rt_safe
   void command(double t, double angle) noexcept {
     if (!std::isfinite(angle)) return;
+    if (!(t >= last_t_)) ordered_ = false;  // out of order: step() scans every slot
+    last_t_ = t;
     slots_[head_] = Slot{t, clamp_angle(angle)};
     head_ = (head_ + 1) % kDelaySlots;
     if (count_ < kDelaySlots) ++count_;
+    ++pending_;
   }
 
   /// Moves the servo over [t, t + dt]; `powered` false freezes it (a limp hobby servo). @rt_safe
   void step(double t, double dt, bool powered) noexcept {
     // Newest command issued at or before t - delay (half a step of tolerance for round-off).
     const double due = t - cfg_.delay + 0.5 * dt;
-    for (std::size_t k = 0; k < count_; ++k) {
+    // With commands in time order and `due` not decreasing, only the `pending_` commands newer
+    // than the one found last time can be newer and due; if none is, the answer is that one
+    // again, already in target_. Otherwise (or once it has been overwritten) scan every slot.
+    const bool incremental = ordered_ && due >= last_due_ && pending_ < count_;
+    last_due_ = due;
+    const std::size_t n = incremental ? pending_ : count_;
+    for (std::size_t k = 0; k < n; ++k) {
       const Slot& s = slots_[(head_ + kDelaySlots - 1 - k) % kDelaySlots];
       if (s.t <= due) {
         target_ = s.angle;
+        pending_ = k;
         break;
       }
     }
@@ -134,6 +149,10 @@ class BrakeServo {
   std::array<Slot, kDelaySlots> slots_{};
   std::size_t head_ = 0;
   std::size_t count_ = 0;
+  std::size_t pending_ = 0;  // commands newer than the last one found due
+  bool ordered_ = true;      // every command so far came in time order
+  double last_t_ = -std::numeric_limits<double>::infinity();    // time of the newest command
+  double last_due_ = -std::numeric_limits<double>::infinity();  // `due` of the last step
   double angle_ = 0.0;
   double target_ = 0.0;
 };

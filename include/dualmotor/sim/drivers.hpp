@@ -58,7 +58,11 @@ class TorqueLoop {
     torque_limits(motor_, motor_.usable_peak_torque(), w, lo, hi);
     const double g = cfg_.torque_gain * ref;
     const double r = g < lo ? lo : (g > hi ? hi : g);
-    tau_ += (r - tau_) * (1.0 - std::exp(-cfg_.bandwidth * dt));
+    if (dt != dt_) {  // the lag factor of the last dt, cached: no exp() per step
+      dt_ = dt;
+      lag_ = 1.0 - std::exp(-cfg_.bandwidth * dt);
+    }
+    tau_ += (r - tau_) * lag_;
     tau_ = tau_ < lo ? lo : (tau_ > hi ? hi : tau_);
     return tau_;
   }
@@ -71,6 +75,8 @@ class TorqueLoop {
   TorqueLoopConfig cfg_{};
   MotorParams<double> motor_{};
   double tau_ = 0.0;
+  double dt_ = -1.0;  // dt of the cached lag factor
+  double lag_ = 0.0;  // 1 - exp(-bandwidth dt_)
 };
 
 /// EM1's driver (ESCON 50/5 class): speed mode = PI velocity loop at `rate`, feeding the torque

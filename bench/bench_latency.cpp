@@ -149,4 +149,35 @@ void BM_LiftStepLatency(benchmark::State& state) {
 BENCHMARK(BM_LiftStepLatency<double>)->Iterations(10)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LiftStepLatency<float>)->Iterations(10)->Unit(benchmark::kMillisecond);
 
+// One untimed-per-step pass over the whole recording, in a function of its own so that
+// scripts/bench.sh can count its instructions with callgrind (--toggle-collect=*replay_pass*):
+// instructions per step = Ir / steps (time per step = the iteration's time / steps_per_pass).
+template <typename S>
+__attribute__((noinline)) S replay_pass(LiftController<S>& ctrl, const RecordedTrial<S>& tr) {
+  S acc = S(0);
+  for (const auto& st : tr.steps) {
+    const dualmotor::Command<S> c = ctrl.step(st.m, st.op, tr.dt);
+    acc += c.em2_torque + c.em1_velocity + c.brake_angle;
+  }
+  return acc;
+}
+
+template <typename S>
+void BM_LiftStepReplay(benchmark::State& state) {
+  const RecordedTrial<S>& tr = trial<S>();
+  auto ctrl = std::make_unique<LiftController<S>>(tr.config);
+  const std::size_t a0 = dualmotor::bench::allocation_count();
+  for (auto _ : state) {
+    ctrl->reset();
+    benchmark::DoNotOptimize(replay_pass(*ctrl, tr));
+  }
+  const double allocs = static_cast<double>(dualmotor::bench::allocation_count() - a0);
+  const double steps =
+      static_cast<double>(tr.steps.size()) * static_cast<double>(state.iterations());
+  state.counters["allocs_per_iter"] = steps > 0 ? allocs / steps : 0.0;
+  state.counters["steps_per_pass"] = static_cast<double>(tr.steps.size());
+}
+BENCHMARK(BM_LiftStepReplay<double>)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LiftStepReplay<float>)->Unit(benchmark::kMillisecond);
+
 }  // namespace

@@ -22,16 +22,17 @@ template <typename S>
 constexpr double kTol = std::is_same_v<S, float> ? 2e-5 : 1e-12;
 }
 
-TEMPLATE_TEST_CASE("prototype calibration: angle_max gives brake.max_torque (2.9 N m)", "[brake]",
+TEMPLATE_TEST_CASE("prototype calibration: angle_max gives brake.max_torque", "[brake]",
                    float, double) {
   using S = TestType;
   const auto p = dualmotor::prototype_params<S>();
   const auto c = BrakeCalibration<S>::for_brake(p.brake);
+  const double tau_max = double(p.brake.max_torque);  // 6.0 N m for the prototype
   CHECK(c.validate().ok());
-  CHECK(double(c.torque_at(c.angle_max)) == Approx(2.9).epsilon(kTol<S>));
-  CHECK(double(c.max_torque()) == Approx(2.9).epsilon(kTol<S>));
-  // 2.9 N m at the EM2 line holds R2 tau / r = 1305 N at the strap.
-  CHECK(double(c.max_torque() * p.R2 / p.r) == Approx(1305).epsilon(1e-5));
+  CHECK(double(c.torque_at(c.angle_max)) == Approx(tau_max).epsilon(kTol<S>));
+  CHECK(double(c.max_torque()) == Approx(tau_max).epsilon(kTol<S>));
+  // 6.0 N m at the EM2 line holds R2 tau / r = 2700 N at the strap.
+  CHECK(double(c.max_torque() * p.R2 / p.r) == Approx(2700).epsilon(1e-5));
   CHECK(c.torque_at(c.angle_open) == S(0));
   CHECK(c.torque_at(c.angle_contact) == S(0));
   CHECK(c.torque_at(c.angle_max + S(1)) == c.torque_at(c.angle_max));  // held, not extrapolated
@@ -42,10 +43,11 @@ TEMPLATE_TEST_CASE("angle_for inverts torque_at on the fit's range and reports s
                    "[brake]", float, double) {
   using S = TestType;
   const auto c = BrakeCalibration<S>::for_brake(dualmotor::prototype_params<S>().brake);
+  const double tau_max = double(dualmotor::prototype_params<S>().brake.max_torque);
   Rng rng(21);
   const int n = dualmotor::test::random_cases(2000);
   std::vector<S> taus(n);
-  for (auto& t : taus) t = S(rng.uniform(1e-4, 2.9 * 0.9999));
+  for (auto& t : taus) t = S(rng.uniform(1e-4, tau_max * 0.9999));
   std::vector<dualmotor::BrakeAngle<S>> out(n);
   {
     AllocationGuard g;
@@ -61,10 +63,10 @@ TEMPLATE_TEST_CASE("angle_for inverts torque_at on the fit's range and reports s
     CHECK(double(c.torque_at(out[k].angle)) ==
           Approx(double(taus[k])).epsilon(std::is_same_v<S, float> ? 1e-5 : 1e-12).margin(1e-6));
     // Independent form of the same line: angle = contact + tau (max - contact) / tau_max.
-    const double expected = 1.0472 + double(taus[k]) * (2.618 - 1.0472) / 2.9;
+    const double expected = 1.0472 + double(taus[k]) * (2.618 - 1.0472) / tau_max;
     CHECK(double(out[k].angle) == Approx(expected).epsilon(1e-5));
   }
-  const auto hi = c.angle_for(S(3.5));
+  const auto hi = c.angle_for(S(1.2 * tau_max));
   CHECK(hi.saturated);
   CHECK(hi.angle == c.angle_max);
   const auto zero = c.angle_for(S(0));

@@ -83,7 +83,8 @@ TEMPLATE_TEST_CASE("brake law reproduces the paper's Table fall (theory)", "[fal
 TEMPLATE_TEST_CASE("brake law saturates at brake.max_torque and fails closed", "[fall]", float,
                    double) {
   using S = TestType;
-  const auto p = dualmotor::prototype_params<S>();  // 2.9 N m -> 1305 N
+  auto p = dualmotor::prototype_params<S>();
+  p.brake.max_torque = S(2.9);  // a weaker brake than the prototype's: 2.9 N m -> 1305 N
   BrakeLawConfig<S> c;
   c.a_d = S(1);
   const BrakeLaw<S> law(c, p);

@@ -140,6 +140,11 @@ TEMPLATE_TEST_CASE("guards refuse with the reason and the numbers", "[fsm][guard
     CHECK(fsm.handle(Event::kSwitchToAssistance, in).accepted);
   }
   SECTION("Assistance: mass unknown, out of range, too heavy for the brake") {
+    // A weaker brake than the prototype's (2.9 N m: 1305 N kinetic) so the brake guard binds
+    // below the 272 kg mass limit.
+    auto weak = dualmotor::prototype_params<S>();
+    weak.brake.max_torque = S(2.9);
+    fsm = ModeFsm<S>(FsmConfig<S>::for_actuator(weak));
     auto in = passing<S>();
     in.mass_known = false;
     auto o = fsm.handle(Event::kSwitchToAssistance, in);
@@ -169,12 +174,12 @@ TEMPLATE_TEST_CASE("guards refuse with the reason and the numbers", "[fsm][guard
           "output moving at -0.060 m/s, faster than the 0.050 m/s allowed for a mode change");
   }
   SECTION("Transfer from Assistance (and Stop): only if the brake and EM1 hold the load") {
-    const double hold = std::min(1305 * 1.15, 13.72 / 66 * 600 / 0.04);  // 1500.75 N
+    const double hold = std::min(2700 * 1.2, 13.72 / 66 * 600 / 0.04);  // 3118.2 N (EM1)
     CHECK(double(cfg.hold_capacity) == Approx(hold).epsilon(1e-6));
     for (Event e : {Event::kSwitchToTransfer, Event::kStop}) {
       fsm.reset(Mode::kAssistance);
       auto in = passing<S>();
-      in.strap_force = S(1600);
+      in.strap_force = S(3200);
       const auto o = fsm.handle(e, in);
       CHECK(o.refusal.code == RefusalCode::kLoadExceedsHold);
       CHECK(o.refusal.limit == Approx(hold).epsilon(1e-6));

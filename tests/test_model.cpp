@@ -263,6 +263,9 @@ TEST_CASE("prototype capabilities reproduce the paper's Table specs", "[model][c
   CHECK(std::abs(c.hs_nominal_speed - 0.55) <= 0.005);
   CHECK(std::abs(c.hs_peak_speed - 0.34) <= 0.005);
   CHECK(std::abs(c.hs_reflected_inertia - 5.1) <= 0.05);
+  // HF mode is only as strong as the brake holding EM2's line: its static capacity must carry
+  // the HF force (the static force map F r = R2 tau_B at w2 = 0).
+  CHECK(p.brake.max_torque * p.brake.static_ratio * p.R2 / p.r >= c.hf_max_force);
   // The requirement of paper §II: transfer 272 kg at 0.04 m/s is within the HF peak capability.
   CHECK(c.hf_max_force >= 272 * kgf);
   const double w1_at_272 = p.em1.max_speed_at(272 * kgf * p.r / p.R1);

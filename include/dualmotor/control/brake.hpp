@@ -71,7 +71,7 @@ struct BrakeCalibration {
   ServoParams<S> servo{};       ///< the servo that drives the caliper
 
   /// Defaults for an actuator: the angles above, `k` chosen so that angle_max gives exactly
-  /// `brake.max_torque` (the prototype's 2.9 N m, i.e. 1305 N at the strap).
+  /// `brake.max_torque` (the prototype's 6.0 N m, i.e. 2700 N at the strap).
   static BrakeCalibration for_brake(const BrakeParams<S>& brake) noexcept {
     BrakeCalibration c;
     c.k = brake.max_torque / (c.angle_max - c.angle_contact);

@@ -277,8 +277,8 @@ struct Refusal {
 template <typename S = double>
 struct FsmConfig {
   S hs_capacity = S(580.5);      ///< HS line's continuous force R2 tau2_cont / r [N]
-  S hold_capacity = S(1500.8);   ///< min(HF max force, static brake force) [N]
-  S brake_force = S(1305);       ///< kinetic brake force R2 tau_B,max / r [N]
+  S hold_capacity = S(3118.2);   ///< min(HF max force, static brake force) [N]
+  S brake_force = S(2700);       ///< kinetic brake force R2 tau_B,max / r [N]
   S max_switch_speed = S(0.05);  ///< |v0| allowed when entering Assistance [m/s]
   S mass_min = S(20);            ///< lightest patient the lift accepts [kg]
   S mass_max = S(272);           ///< heaviest patient (transfer requirement) [kg]

@@ -176,8 +176,11 @@ ActuatorParams<S> prototype_params() noexcept {
   p.em2.gearbox_ratio = S(1);
   p.em2.gearbox_torque_limit = S(0);
 
-  p.brake.max_torque = S(2.9);  // assumption A6: ~1300 N at the output, fall tests' max force
-  p.brake.static_ratio = S(1.15);
+  // Assumption A6: in HF the closed brake alone reacts the strap load on EM2's line
+  // (F r / R2), so its static capacity must exceed the HF force: 318 kgf needs 6.9 N m.
+  // 6.0 N m kinetic x 1.2 static = 7.2 N m holds 330 kgf (docs/assumptions.md).
+  p.brake.max_torque = S(6.0);
+  p.brake.static_ratio = S(1.2);
   p.brake.normally_closed = false;  // hobby-servo caliper: opens on power loss (hazard, SPEC §9)
   p.g = kGravity<S>;
   return p;

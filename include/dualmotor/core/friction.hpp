@@ -230,11 +230,11 @@ class LuGre {
     if (!is_finite(w) || !is_finite(load) || !is_finite(dt) || !(dt > S(0))) {
       return cfg_.sigma0 * z_;
     }
-    const S g = level(w, load);
     const S aw = std::abs(w);
-    if (aw == S(0)) {  // z is frozen, dz/dt = 0
+    if (aw == S(0)) {  // z is frozen, dz/dt = 0 (no need for the level, an exp())
       return cfg_.sigma0 * z_;
     }
+    const S g = level(w, load);
     const S z_ss = sign(w) * g / cfg_.sigma0;
     const S x = cfg_.sigma0 * aw * dt / g;  // decay exponent over the step
     const S one_minus_e = -std::expm1(-x);  // 1 - exp(-x), accurate for small x

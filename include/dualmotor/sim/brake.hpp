@@ -83,7 +83,9 @@ class BrakeServo {
     target_ = angle_;
     head_ = 0;
     count_ = 0;
-    pending_ = 0;
+    seq_ = 0;
+    found_ = 0;
+    have_found_ = false;
     ordered_ = true;
     last_t_ = -std::numeric_limits<double>::infinity();
     last_due_ = -std::numeric_limits<double>::infinity();
@@ -97,25 +99,36 @@ class BrakeServo {
     slots_[head_] = Slot{t, clamp_angle(angle)};
     head_ = (head_ + 1) % kDelaySlots;
     if (count_ < kDelaySlots) ++count_;
-    ++pending_;
+    ++seq_;
   }
 
   /// Moves the servo over [t, t + dt]; `powered` false freezes it (a limp hobby servo). @rt_safe
   void step(double t, double dt, bool powered) noexcept {
     // Newest command issued at or before t - delay (half a step of tolerance for round-off).
     const double due = t - cfg_.delay + 0.5 * dt;
-    // With commands in time order and `due` not decreasing, only the `pending_` commands newer
-    // than the one found last time can be newer and due; if none is, the answer is that one
-    // again, already in target_. Otherwise (or once it has been overwritten) scan every slot.
-    const bool incremental = ordered_ && due >= last_due_ && pending_ < count_;
+    // With commands in time order and `due` not decreasing, the commands due form a growing
+    // prefix of the sequence, so the newest one due is found by walking forward from the one
+    // found last time (O(1) per step). Otherwise (out-of-order input, none found yet, or that
+    // one overwritten) scan every slot from the newest.
+    const bool incremental =
+        ordered_ && due >= last_due_ && have_found_ && found_ + count_ >= seq_;
     last_due_ = due;
-    const std::size_t n = incremental ? pending_ : count_;
-    for (std::size_t k = 0; k < n; ++k) {
-      const Slot& s = slots_[(head_ + kDelaySlots - 1 - k) % kDelaySlots];
-      if (s.t <= due) {
-        target_ = s.angle;
-        pending_ = k;
-        break;
+    if (incremental) {
+      std::size_t q = found_;
+      while (q + 1 < seq_ && slots_[(q + 1) % kDelaySlots].t <= due) ++q;
+      if (q != found_) {
+        found_ = q;
+        target_ = slots_[q % kDelaySlots].angle;
+      }
+    } else {
+      for (std::size_t k = 0; k < count_; ++k) {
+        const Slot& s = slots_[(head_ + kDelaySlots - 1 - k) % kDelaySlots];
+        if (s.t <= due) {
+          target_ = s.angle;
+          found_ = seq_ - 1 - k;
+          have_found_ = true;
+          break;
+        }
       }
     }
     if (!powered) return;
@@ -149,7 +162,9 @@ class BrakeServo {
   std::array<Slot, kDelaySlots> slots_{};
   std::size_t head_ = 0;
   std::size_t count_ = 0;
-  std::size_t pending_ = 0;  // commands newer than the last one found due
+  std::size_t seq_ = 0;      // commands received since reset (slot of command q: q % kDelaySlots)
+  std::size_t found_ = 0;    // sequence number of the newest command found due
+  bool have_found_ = false;  // found_ is valid
   bool ordered_ = true;      // every command so far came in time order
   double last_t_ = -std::numeric_limits<double>::infinity();    // time of the newest command
   double last_due_ = -std::numeric_limits<double>::infinity();  // `due` of the last step

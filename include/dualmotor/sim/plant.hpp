@@ -177,7 +177,7 @@ class Plant {
     // Brake servo and its capacity.
     servo_.step(t, dt, power_.servo);
     const double cap_k = servo_.kinetic_capacity(power_.servo);
-    const double cap_s = servo_.static_capacity(power_.servo);
+    const double cap_s = servo_.config().static_ratio * cap_k;  // = static_capacity(), once
     // Drivers (they see the speeds at the step start).
     double tau1 = 0.0, tau2 = 0.0;
     if (power_.em1) {

@@ -10,6 +10,8 @@
 #include "dualmotor/sim/patient.hpp"
 #include "dualmotor/sim/plant.hpp"
 #include "dualmotor/sim/recorder.hpp"
+#include "dualmotor/sim/runner.hpp"
+#include "dualmotor/sim/scenario.hpp"
 #include "dualmotor/sim/sensors.hpp"
 #include "dualmotor/sim/sim_params.hpp"
 #include "dualmotor/sim/simulated_actuator.hpp"

@@ -22,7 +22,7 @@ build: configure
 test: build
 	@ctest --preset dev -j $(JOBS)
 
-## The complete trial on the simulated prototype (until the simulator lands: capabilities).
+## The complete trial on the simulated prototype: build/demo/trial.csv, trial.png, summary.
 demo: build
 	@bash scripts/demo.sh $(DEV)
 

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -72,13 +73,15 @@ std::uint64_t timer_overhead() {
 }
 
 template <typename S>
-const RecordedTrial<S>& trial() {
-  static const auto tr = [] {
-    const auto s = dualmotor::bench::complete_trial(60.0, 1000.0, 10000.0, ForceAlgorithm::kDob);
-    return std::make_unique<RecordedTrial<S>>(
+const RecordedTrial<S>& trial(ForceAlgorithm a = ForceAlgorithm::kDob) {
+  static std::map<int, std::unique_ptr<RecordedTrial<S>>> cache;
+  auto& p = cache[static_cast<int>(a)];
+  if (!p) {
+    const auto s = dualmotor::bench::complete_trial(60.0, 1000.0, 10000.0, a);
+    p = std::make_unique<RecordedTrial<S>>(
         dualmotor::bench::record_trial<S>(s, dualmotor::bench::lift_config_for<S>(s)));
-  }();
-  return *tr;
+  }
+  return *p;
 }
 
 double quantile(std::vector<double>& v, double q) {
@@ -179,5 +182,43 @@ void BM_LiftStepReplay(benchmark::State& state) {
 }
 BENCHMARK(BM_LiftStepReplay<double>)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LiftStepReplay<float>)->Unit(benchmark::kMillisecond);
+
+// The most expensive mode alone, for the instruction count of the worst case: Assistance with
+// the combined controller (friction compensation with its tanh, EM1 offset, DOB), replayed
+// from the controller as it was at the start of that stretch (--toggle-collect=*replay_range*).
+template <typename S>
+__attribute__((noinline)) S replay_range(LiftController<S>& ctrl, const RecordedTrial<S>& tr,
+                                         std::size_t begin, std::size_t end) {
+  S acc = S(0);
+  for (std::size_t k = begin; k < end; ++k) {
+    const auto& st = tr.steps[k];
+    const dualmotor::Command<S> c = ctrl.step(st.m, st.op, tr.dt);
+    acc += c.em2_torque + c.em1_velocity + c.brake_angle;
+  }
+  return acc;
+}
+
+template <typename S>
+void BM_LiftStepReplayAssistCombo(benchmark::State& state) {
+  const RecordedTrial<S>& tr = trial<S>(ForceAlgorithm::kFrictionOffsetDob);
+  std::size_t len = 0;
+  const std::size_t i0 = tr.segment(dualmotor::Mode::kAssistance, 200, len);
+  if (len == 0) {
+    state.SkipWithError("no assistance stretch");
+    return;
+  }
+  auto snap = std::make_unique<LiftController<S>>(tr.config);
+  for (std::size_t k = 0; k < i0; ++k) snap->step(tr.steps[k].m, tr.steps[k].op, tr.dt);
+  auto ctrl = std::make_unique<LiftController<S>>(*snap);
+  for (auto _ : state) {
+    state.PauseTiming();
+    *ctrl = *snap;
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(replay_range(*ctrl, tr, i0, i0 + len));
+  }
+  state.counters["steps_per_pass"] = static_cast<double>(len);
+}
+BENCHMARK(BM_LiftStepReplayAssistCombo<double>)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LiftStepReplayAssistCombo<float>)->Unit(benchmark::kMillisecond);
 
 }  // namespace

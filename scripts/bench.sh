@@ -32,16 +32,20 @@ for name in $targets; do
     --benchmark_report_aggregates_only=true
 done
 
-# Instructions per lift-controller step: callgrind over one replay pass of the 60 s trial.
+# Instructions per lift-controller step: callgrind over one replay pass of the 60 s trial
+# (float, double: all modes) and over the most expensive mode alone (float: Assistance with
+# the combined controller), counted inside the replay function only.
 if [ -z "${DUALMOTOR_BENCH_NO_CALLGRIND:-}" ] && command -v valgrind >/dev/null; then
-  for s in float double; do
-    echo "== callgrind: lift controller step <$s>" >&2
-    valgrind --tool=callgrind --collect-atstart=no --toggle-collect="*replay_pass<$s>*" \
-      --callgrind-out-file="$out/callgrind_$s.out" build/release/bench/bench_latency \
-      --benchmark_filter="BM_LiftStepReplay<$s>" --benchmark_min_time=0 \
-      --benchmark_out="$out/callgrind_$s.bench.json" --benchmark_out_format=json \
-      >/dev/null 2>"$out/callgrind_$s.log"
-    callgrind_annotate "$out/callgrind_$s.out" >"$out/callgrind_$s.txt" 2>/dev/null || true
+  for spec in "float:replay_pass<float>:BM_LiftStepReplay<float>" \
+              "double:replay_pass<double>:BM_LiftStepReplay<double>" \
+              "float_assist_combo:replay_range<float>:BM_LiftStepReplayAssistCombo<float>"; do
+    IFS=: read -r tag fn filter <<<"$spec"
+    echo "== callgrind: $filter" >&2
+    valgrind --tool=callgrind --collect-atstart=no --toggle-collect="*$fn*" \
+      --callgrind-out-file="$out/callgrind_$tag.out" build/release/bench/bench_latency \
+      --benchmark_filter="$filter" --benchmark_min_time=0 \
+      --benchmark_out="$out/callgrind_$tag.bench.json" --benchmark_out_format=json \
+      >/dev/null 2>"$out/callgrind_$tag.log"
   done
 fi
 

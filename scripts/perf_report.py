@@ -99,23 +99,47 @@ def machine(build):
     }
 
 
-def callgrind_total(txt_path):
-    """(total Ir, {libm function: Ir}) from callgrind_annotate's output."""
-    if not os.path.exists(txt_path):
-        return None, {}
+def callgrind_counts(out_path):
+    """(total Ir, {libm function: calls}, {libm function: inclusive Ir}) from a callgrind
+    output file (events: Ir)."""
+    if not os.path.exists(out_path):
+        return None, {}, {}
+    names = {}
+    callee = caller = None
+    calls, incl = {}, {}
     total = None
-    libm = {}
-    for line in open(txt_path):
-        m = re.match(r"\s*([\d,]+)\s+(\([^)]*\)\s+)?PROGRAM TOTALS", line)
-        if m:
-            total = int(m.group(1).replace(",", ""))
+    pending = None
+    for line in open(out_path, errors="replace"):
+        if line.startswith(("fn=", "cfn=")):
+            key, _, rest = line.rstrip("\n").partition("=")
+            m = re.match(r"\((\d+)\)(?: (.*))?", rest)
+            if m:
+                if m.group(2):
+                    names[m.group(1)] = m.group(2)
+                name = names.get(m.group(1), "")
+            else:
+                name = rest
+            if key == "cfn":
+                callee = name.split("@")[0]
+            else:
+                caller = name.split("@")[0]
             continue
-        m = re.match(r"\s*([\d,]+)\s+(\([^)]*\)\s+)?\S*:([A-Za-z_0-9@.]+)\s", line + " ")
-        if m:
-            fn = m.group(3).split("@")[0]
-            if fn in LIBM_FUNCS:
-                libm[fn] = libm.get(fn, 0) + int(m.group(1).replace(",", ""))
-    return total, libm
+        if line.startswith("calls="):
+            pending = int(line.split("=")[1].split()[0])
+            continue
+        if pending is not None:
+            # The cost line after calls=: "<position> <inclusive Ir>".
+            parts = line.split()
+            # Calls made from the library's code only (tanhf calling expm1f is one call).
+            if callee in LIBM_FUNCS and caller not in LIBM_FUNCS:
+                calls[callee] = calls.get(callee, 0) + pending
+                if len(parts) >= 2:
+                    incl[callee] = incl.get(callee, 0) + int(parts[1])
+            pending = None
+            continue
+        if line.startswith("summary:") or line.startswith("totals:"):
+            total = int(line.split()[1])
+    return total, calls, incl
 
 
 def main(argv=None):
@@ -232,7 +256,6 @@ def main(argv=None):
         if not agg:
             continue
         e = pick(agg)
-        mx = pick(agg, "max") or e
         w(f"| {s} | {fmt(e['median_ns'])} | {fmt(e['p99_ns'])} | {fmt(e['p99_9_ns'])} | "
           f"{fmt(e['max_ns'])} | {fmt(e['mean_ns'])} | {fmt(e['batch64_median_ns'])} | "
           f"{fmt(e['timer_overhead_ns'])} |")
@@ -292,9 +315,6 @@ def main(argv=None):
         if agg:
             e = pick(agg)
             rtf[s] = e["real_time_factor"]
-            best = max(x.get("real_time_factor", 0) for x in agg.values()
-                       if isinstance(x, dict) and x.get("aggregate_name") in ("mean", "median",
-                                                                                "single"))
             w(f"| 60 s complete trial, {s} [ms] | {fmt(ns(e, 'real_time') / 1e6)} "
               f"(real-time factor **{fmt(e['real_time_factor'], 0)}×**) | "
               f"{fmt(e.get('allocs_per_iter', 0), 0)} |")
@@ -304,35 +324,32 @@ def main(argv=None):
     w("## Instruction counts and a Cortex-M4F @ 168 MHz estimate")
     w("")
     ic = {}
-    for s in ("float", "double"):
-        total, libm = callgrind_total(os.path.join(a.json, f"callgrind_{s}.txt"))
+    for s in ("float", "double", "float_assist_combo"):
+        total, calls, incl = callgrind_counts(os.path.join(a.json, f"callgrind_{s}.out"))
         bj = os.path.join(a.json, f"callgrind_{s}.bench.json")
         steps = None
         if os.path.exists(bj):
             for b in load(bj).get("benchmarks", []):
                 steps = b.get("steps_per_pass", steps)
         if total and steps:
-            ic[s] = (total / steps, sum(libm.values()) / steps, libm)
+            ic[s] = (total / steps, sum(incl.values()) / steps, sum(calls.values()) / steps,
+                     calls)
     if ic:
         w("callgrind (valgrind 3.19) over one replay pass of the whole 60 s trial "
           "(`replay_pass`, bench/bench_latency.cpp): x86-64 instructions per full step, "
           "averaged over all modes, and the part spent inside libm.")
         w("")
-        w("| scalar | instructions / step | of which libm | libm functions |")
-        w("| --- | --- | --- | --- |")
-        for s, (per, lib, libm) in ic.items():
-            w(f"| {s} | {fmt(per, 0)} | {fmt(lib, 0)} | "
-              f"{', '.join(sorted(libm)) or '-'} |")
+        w("| step | instructions / step | of which in libm | libm calls / step | libm calls in the pass |")
+        w("| --- | --- | --- | --- | --- |")
+        label = {"float": "float, whole trial (all modes)",
+                 "double": "double, whole trial (all modes)",
+                 "float_assist_combo": "float, Assistance with b+c+e (the most expensive mode)"}
+        for s, (per, lib, ncalls, calls) in ic.items():
+            detail = ", ".join(f"{k} {v}" for k, v in sorted(calls.items())) or "none"
+            w(f"| {label[s]} | {fmt(per, 0)} | {fmt(lib, 0)} | {ncalls:.3f} | {detail} |")
         w("")
-    if "float" in ic:
-        per, lib, _ = ic["float"]
-        core = per - lib
-        # Transcendental calls per step: tanh in b/c (friction), expm1 only when dt changes
-        # (cached), so at most ~1 per step in assistance; use the libm share at ~40 x86
-        # instructions per call as the count.
-        calls = lib / 40.0
-        lo = core * ISA_LO * CPI_LO + calls * LIBM_CYC_LO
-        hi = core * ISA_HI * CPI_HI + calls * LIBM_CYC_HI
+    est = {k: v for k, v in ic.items() if k.startswith("float")}
+    if est:
         w("**Method.** The estimate scales the measured x86-64 instruction count of the "
           "`float` step, which is what firmware would run: (1) instructions outside libm × "
           f"{ISA_LO}–{ISA_HI} Thumb-2 instructions per x86-64 instruction (both are "
@@ -340,21 +357,27 @@ def main(argv=None):
           "constants and fewer for compare-and-branch) × a CPI of "
           f"{CPI_LO}–{CPI_HI} for the M4F (single-cycle FPU add/mul/MAC, 2-cycle loads, "
           "14-cycle VDIV/VSQRT, branches 1–3 cycles, flash wait states mostly hidden by the "
-          "STM32F4 ART accelerator); (2) plus each libm call (≈ libm instructions / 40 here) "
+          "STM32F4 ART accelerator); (2) plus each libm call made by the library (counted by "
+          "callgrind from the caller side; callgrind attributes the out-of-line part of "
+          "`ForceController::step` twice per call, so this count is up to 2× high, which only "
+          "raises the upper bound) "
           f"at {LIBM_CYC_LO}–{LIBM_CYC_HI} cycles on an M4F (tanhf/expm1f in "
           "newlib or a CMSIS-DSP-style approximation). The result is a range, not a "
           "measurement: the uncertainty is about a factor 2 either way (instruction "
           "selection, the compiler's use of VFMA, memory placement of the state in "
           "RAM/CCM), and it must be confirmed on the target with the DWT cycle counter.")
         w("")
-        w("| | low | high |")
-        w("| --- | --- | --- |")
-        w(f"| cycles per full step (float, all modes averaged) | {fmt(lo, 0)} | {fmt(hi, 0)} |")
-        w(f"| time at 168 MHz [µs] | {fmt(lo / M4_HZ * 1e6, 2)} | {fmt(hi / M4_HZ * 1e6, 2)} |")
-        w(f"| share of a 1 kHz period | {fmt(lo / M4_HZ * 1e5, 2)} % | "
-          f"{fmt(hi / M4_HZ * 1e5, 2)} % |")
-        w(f"| share of the prototype's 250 Hz period | {fmt(lo / M4_HZ * 25e3 / 100, 2)} % | "
-          f"{fmt(hi / M4_HZ * 25e3 / 100, 2)} % |")
+        w("| float step | cycles (low – high) | µs at 168 MHz | share of a 1 kHz period | "
+          "share of a 250 Hz period |")
+        w("| --- | --- | --- | --- | --- |")
+        for k, (per, lib, calls, _) in est.items():
+            core = per - lib
+            lo = core * ISA_LO * CPI_LO + calls * LIBM_CYC_LO
+            hi = core * ISA_HI * CPI_HI + calls * LIBM_CYC_HI
+            name = "average over the trial" if k == "float" else "Assistance, b+c+e (worst mode)"
+            w(f"| {name} | {fmt(lo, 0)} – {fmt(hi, 0)} | {lo / M4_HZ * 1e6:.1f} – "
+              f"{hi / M4_HZ * 1e6:.1f} | {lo / M4_HZ * 1e5:.2f} – {hi / M4_HZ * 1e5:.2f} % | "
+              f"{lo / M4_HZ * 2.5e4:.2f} – {hi / M4_HZ * 2.5e4:.2f} % |")
         w("")
 
     # ---- python ----

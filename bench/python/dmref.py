@@ -875,29 +875,39 @@ _TABLE = {
 # ---------------------------------------------------------------------------------------------
 # Simulator (sim/*.hpp), double precision as in C++
 # ---------------------------------------------------------------------------------------------
-class LuGre:
-    __slots__ = ("on", "Fc", "Fs", "ws", "delta", "s0", "s1", "b", "mu", "z")
+class LineFriction:
+    """sim::LineFriction: LuGre, or the elasto-plastic variant when elastic_fraction > 0."""
+    __slots__ = ("on", "Fc", "Fs", "ws", "delta", "s0", "s1", "b", "mu", "z", "frac",
+                 "mu_static", "damp_e")
 
     def __init__(self, c):
         self.on = c["enabled"]
         g = c["lugre"]
         self.Fc, self.Fs, self.ws, self.delta = g["Fc"], g["Fs"], g["ws"], g["delta"]
         self.s0, self.s1, self.b, self.mu = g["sigma0"], g["sigma1"], g["b"], g["mu_load"]
+        self.frac = c.get("elastic_fraction", 0.0)
+        ms = c.get("mu_load_static", 0.0)
+        self.mu_static = ms if ms != 0.0 else self.mu
+        self.damp_e = c.get("elastic_damping", 0.0)
         self.z = 0.0
+
+    def _stribeck(self, fc, fs, w):
+        u = fabs(w) / self.ws
+        e = u * u if self.delta == 2.0 else u ** self.delta
+        return fc + (fs - fc) * exp(-e)
 
     def step(self, w, load, dt):
         if not self.on:
             return 0.0
+        if self.frac > 0.0:
+            return self._elastoplastic(w, load, dt)
         if not isfinite(w) or not isfinite(load) or not isfinite(dt) or not (dt > 0.0):
             return self.s0 * self.z
-        extra = self.mu * fabs(load)
-        fc = self.Fc + extra
-        u = fabs(w) / self.ws
-        e = u * u if self.delta == 2.0 else u ** self.delta
-        g = fc + ((self.Fs + extra) - fc) * exp(-e)
         aw = fabs(w)
         if aw == 0.0:
             return self.s0 * self.z
+        extra = self.mu * fabs(load)
+        g = self._stribeck(self.Fc + extra, self.Fs + extra, w)
         z_ss = sign(w) * g / self.s0
         x = self.s0 * aw * dt / g
         ome = -expm1(-x)
@@ -907,6 +917,64 @@ class LuGre:
         z_mean = z_ss + (z0 - z_ss) * mean_factor
         self.z = z1
         return self.s0 * z_mean + self.s1 * (z1 - z0) / dt + self.b * w
+
+    def _elastoplastic(self, w, load, dt):
+        s0 = self.s0
+        if not isfinite(w) or not isfinite(load) or not isfinite(dt) or not (dt > 0.0):
+            return s0 * self.z
+        aw = fabs(w)
+        if aw == 0.0:
+            return s0 * self.z
+        s = 1.0 if w > 0.0 else -1.0
+        f = fabs(load)
+        fc = self.Fc + self.mu * f
+        u_ss = self._stribeck(self.Fc + self.mu * f, self.Fs + self.mu_static * f, w) / s0
+        u_ba = self.frac * fc / s0
+        u0 = s * self.z
+        u = u0
+        h = dt
+        integral = 0.0
+        elastic_time = 0.0
+        if u < u_ba:
+            te = (u_ba - u) / aw
+            t = te if te < h else h
+            integral += (u + 0.5 * aw * t) * t
+            u += aw * t
+            h -= t
+            elastic_time = t
+        if h > 0.0:
+            if u < u_ss:
+                band = u_ss - u_ba
+                alpha = (0.5 + 0.5 * math.sin(3.14159265358979323846 * (u - 0.5 * (u_ss + u_ba)) /
+                                              band)) if band > 0.0 else 1.0
+                v0 = aw * (1.0 - alpha * u / u_ss)
+                k = aw * alpha / u_ss
+                tc = h
+                if alpha < 1.0:
+                    gap = u_ss - u
+                    x_star = k * gap / v0
+                    tc = -math.log1p(-x_star) / k if k > 0.0 else gap / v0
+                t = tc if tc < h else h
+                x = k * t
+                phi = -expm1(-x) / x if x > 1e-6 else 1.0 - 0.5 * x
+                psi = (1.0 - phi) / x if x > 1e-4 else 0.5 - x / 6.0
+                integral += (u + v0 * t * psi) * t
+                u = u_ss if t < h else u + v0 * t * phi
+                h -= t
+                if h > 0.0:
+                    integral += u_ss * h
+                    u = u_ss
+                    h = 0.0
+            else:
+                x = aw * h / u_ss
+                ome = -expm1(-x)
+                mean_factor = ome / x if x > 1e-4 else 1.0 - 0.5 * x
+                integral += (u_ss + (u - u_ss) * mean_factor) * h
+                u = u_ss + (u - u_ss) * (1.0 - ome)
+        self.z = s * u
+        du_e = aw * elastic_time
+        return (s0 * s * integral / dt + (self.damp_e * s * du_e + self.s1 * s * (u - u0 - du_e)) /
+                dt + self.b * w)
 
 
 def _torque_limits(m, peak, w):
@@ -1124,8 +1192,8 @@ class Plant:
         self.Mi = ((M[1][1] * inv, -M[0][1] * inv), (-M[1][0] * inv, M[0][0] * inv))
         self.Dm = Dm
         self.patient = Patient(c["patient"], knots)
-        self.f1 = LuGre(c["friction1"])
-        self.f2 = LuGre(c["friction2"])
+        self.f1 = LineFriction(c["friction1"])
+        self.f2 = LineFriction(c["friction2"])
         self.servo = BrakeServo(c["brake"])
         self.em1 = Em1Driver(c["em1_driver"], a["em1"])
         self.em2 = TorqueLoop(c["em2_driver"], a["em2"])

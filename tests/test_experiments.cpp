@@ -39,12 +39,20 @@ TEST_CASE("brake identification recovers the servo-angle map", "[experiments]") 
   const BrakeIdentification& b = id.brake;
   REQUIRE(b.fit.ok);
   const SimConfig cfg = prototype_sim_config();
-  // Oracle: the plant's true kinetic torque map; the line must stay within 20 % of it over the
-  // fitted range's middle (the true map is preloaded and progressive, not linear).
+  // Oracle: the plant's true kinetic torque map plus what the bench also measures, the EM2
+  // line's sliding friction at the slipping force (statics at EM2's shaft: F r/R2 = tau_B +
+  // Fc + mu_load F, EM2 sliding at ~18 rad/s, far above the Stribeck speed). The line must stay
+  // within 20 % of it over the fitted range's middle (the true map is preloaded and
+  // progressive, not linear).
+  const LuGreConfig<double>& lf = cfg.plant.friction2.lugre;
+  const double t2 = cfg.plant.actuator.r / cfg.plant.actuator.R2;
   for (double a = 1.0; a <= 2.0; a += 0.25) {
-    const double t = cfg.plant.brake.torque_at(a);
+    const double tb = cfg.plant.brake.torque_at(a);
+    const double force = (tb + lf.Fc) / (t2 - lf.mu_load);
+    const double t = force * t2;
     const double fit = b.calibration.torque_at(a);
-    INFO("angle " << a << ": true " << t << " N m, calibration " << fit);
+    INFO("angle " << a << ": true brake " << tb << " N m, with the line's friction " << t
+                  << " N m, calibration " << fit);
     CHECK(std::abs(fit - t) < 0.2 * t + 0.1);
   }
   CHECK(b.calibration.validate().ok());
@@ -112,16 +120,37 @@ TEST_CASE("fidelity character on a short course (2 participants)", "[experiments
   CAPTURE(a.fast, a.slow, b.fast, b.slow, c.fast, c.slow, d.fast, d.slow, e.fast, e.slow);
   // Open-loop current is the worst controller in both phases.
   for (const FidelityRow* r : {&b, &c, &d, &e}) {
+    INFO(algorithm_name(r->algorithm) << ": expected below open loop (" << a.fast << " / " << a.slow
+                                      << " N), got " << r->fast << " / " << r->slow);
     CHECK(a.fast > r->fast);
     CHECK(a.slow > r->slow);
   }
-  // Friction compensation helps at high speed.
-  CHECK(b.fast < 0.5 * a.fast);
-  // The EM1 offset helps at low speed (EM2 kept away from zero speed).
-  CHECK(c.slow < b.slow);
-  // PID and DOB comparable relative to the open-loop error.
+  // Friction compensation helps at high speed: less than a third of the open-loop error
+  // (paper 38.4 vs 104.5 N).
+  INFO("b) fast " << b.fast << " N, expected < " << a.fast / 3 << " (a/3)");
+  CHECK(b.fast < a.fast / 3.0);
+  // ...but much less near zero speed, where the line sticks with whatever friction it locked
+  // in: b)'s low-speed error is a sizeable fraction of a)'s (paper 34.8 / 45.5 = 0.76), and
+  // relative to a) at least 1.5 times worse than at high speed (paper 2.1 times).
+  const double rel_slow = b.slow / a.slow, rel_fast = b.fast / a.fast;
+  INFO("b/a at low speed " << rel_slow << " (expected > 0.2), at high speed " << rel_fast
+                           << " (expected low/high > 1.5, got " << rel_slow / rel_fast << ")");
+  CHECK(rel_slow > 0.2);
+  CHECK(rel_slow > 1.5 * rel_fast);
+  // The EM1 offset helps most at low speed (EM2 kept sliding): clearly below b) there (paper
+  // 15.7 vs 34.8 N), and no worse than b) at high speed.
+  INFO("c) slow " << c.slow << " N, expected < 0.85 b) = " << 0.85 * b.slow);
+  CHECK(c.slow < 0.85 * b.slow);
+  INFO("c) fast " << c.fast << " N, expected <= 1.2 b) = " << 1.2 * b.fast);
+  CHECK(c.fast <= 1.2 * b.fast);
+  // PID and DOB comparable: differences small against the open-loop error, and within a
+  // factor of 2 of each other at low speed (paper 16.1 vs 15.3 N).
+  INFO("d) " << d.fast << " / " << d.slow << " N, e) " << e.fast << " / " << e.slow
+             << " N: expected |d - e| < 0.3 a and d/e in [0.5, 2] at low speed");
   CHECK(std::abs(d.fast - e.fast) < 0.3 * a.fast);
   CHECK(std::abs(d.slow - e.slow) < 0.3 * a.slow);
+  CHECK(d.slow < 2.0 * e.slow);
+  CHECK(e.slow < 2.0 * d.slow);
 }
 
 TEST_CASE("fall character: lighter patients stopped shorter", "[experiments]") {

@@ -40,19 +40,33 @@ inline PlantConfig prototype_plant_config() noexcept {
   c.friction1.lugre.b = 5e-6;
   c.friction1.lugre.mu_load = 0.10 * t1;
 
-  // S4: EM2 line (sun gear, spur stages, drum), at EM2's shaft, calibrated to the paper's 3.2 kgf
-  // backdriving force: the breakaway torque Fs + mu_load F equals F r / R2 at F = 3.2 kgf.
+  // S4: EM2 line (sun gear, spur stages, drum), at EM2's shaft; reasoning in docs/assumptions.md
+  // S4. Greased steel teeth and bearings: static friction (boundary lubrication) 1/0.6 = 1.67
+  // times the sliding friction (mixed film), for the load-independent part (seals, bearings,
+  // grease) and the load-dependent part (teeth) alike; sliding loss 8 % of the transmitted torque
+  // (three stages at ~97.5 %), so 13.3 % at breakaway; Stribeck speed 4 rad/s (the slow stages'
+  // contacts reach a few mm/s); pre-sliding ~1 mrad at the motor shaft (a few um at a tooth),
+  // purely elastic up to 90 % of the Coulomb level (elasto-plastic: no LuGre drift).
+  // The paper's 3.2 kgf backdriving force is a breakaway force, so it fixes the static level:
+  // Fs + mu_load_static F = F r / R2 at F = 3.2 kgf; the sliding level follows from the ratio.
   const double t2 = c.actuator.r / c.actuator.R2;
   const double f_backdrive = 3.2 * kGravity<double>;
+  const double static_ratio2 = 1.0 / 0.6;
   c.friction2.enabled = true;
-  c.friction2.lugre.mu_load = 0.05 * t2;
-  c.friction2.lugre.Fs = f_backdrive * t2 - c.friction2.lugre.mu_load * f_backdrive;
-  c.friction2.lugre.Fc = 0.8 * c.friction2.lugre.Fs;
-  c.friction2.lugre.ws = 2.0;
+  c.friction2.lugre.mu_load = 0.08 * t2;
+  c.friction2.mu_load_static = static_ratio2 * c.friction2.lugre.mu_load;
+  c.friction2.lugre.Fs = f_backdrive * t2 - c.friction2.mu_load_static * f_backdrive;
+  c.friction2.lugre.Fc = c.friction2.lugre.Fs / static_ratio2;
+  c.friction2.lugre.ws = 4.0;
   c.friction2.lugre.delta = 2.0;
-  c.friction2.lugre.sigma0 = 14.0;
+  c.friction2.lugre.sigma0 = 70.0;
   c.friction2.lugre.b = 5e-4;
-  c.friction2.lugre.sigma1 = 1.8e-3;
+  // Passivity at every load: sigma1 (Fs' - Fc') <= b Fc' with Fs'/Fc' = 1.67.
+  c.friction2.lugre.sigma1 = 7e-4;
+  c.friction2.elastic_fraction = 0.9;
+  // Pre-sliding is well damped (grease film, micro-slip): damping ratio ~0.3 of the bristle
+  // against EM2's rotor, 0.3 * 2 sqrt(sigma0 I2) = 0.026 N m s/rad.
+  c.friction2.elastic_damping = 0.026;
 
   // S5: strap (1.5 m of 25 mm polyester webbing plus harness).
   c.strap.stiffness = 4e4;

@@ -169,29 +169,57 @@ def main(work, docs):
              "the current.")
     L.append(f"- Friction compensation helps at high speed ({f(b['standing_sitting'])} N vs "
              f"{f(a['standing_sitting'])} N).")
-    L.append(f"- At low speed the simulated compensator b) is at {f(b['walking'])} N against "
-             f"{f(a['walking'])} N open loop. **This differs from the paper**, where b) barely "
-             "helped while walking (34.8 vs 45.5 N). The simulated EM2-line friction is a LuGre "
-             "model whose pre-sliding range is a few mrad and whose breakaway level is only 25 % "
-             "above Coulomb; near zero speed it is therefore almost the sign function the "
-             "compensator assumes. The real gear train's hysteresis (backlash, tooth compliance, "
-             "load-dependent stiction) is what made the paper's compensation fail near zero "
-             "speed; the simulator does not have it, and we did not add it to match a number.")
-    L.append(f"- The EM1 offset c) improves the low-speed error over b) ({f(c['walking'])} vs "
-             f"{f(b['walking'])} N): EM2 turns at about 18 rad/s when the output is still, so it "
-             "stays on the well-modelled sliding branch.")
-    L.append(f"- PID d) and DOB e) are of comparable size relative to the open-loop error "
-             f"(standing/sitting {f(d['standing_sitting'])} vs {f(e['standing_sitting'])} N, "
-             f"walking {f(d['walking'])} vs {f(e['walking'])} N; paper 29.7/34.7 and 16.1/15.3 N). "
-             "Both are limited by the 80 Hz load cell (a sample is up to 12.5 ms old) and the "
-             "strap's dynamics; the PID's integral action lags the walking oscillation more than "
-             "the DOB's estimate.")
-    L.append(f"- The combination b+c+e is the best simulated controller ({LABELS[best]}: "
-             f"{f(fid[best]['standing_sitting'])} / {f(fid[best]['walking'])} N, i.e. "
-             f"{100 * fid[best]['standing_sitting'] / 200:.1f} % / {100 * fid[best]['walking'] / 200:.1f} % "
-             "of 200 N): the SPEC §8 requirement of <= 5 % (10 N) is met in simulation, where the "
-             "paper's c) reached 12 % / 7.8 %. On the real lift the hysteresis discussed above "
-             "would reduce that margin; the load-cell feedback (e) is what keeps it.\n")
+    rb = b["walking"] / a["walking"]
+    L.append(f"- Near zero speed friction compensation helps much less: b) keeps "
+             f"{100 * rb:.0f} % of the open-loop error while walking ({f(b['walking'])} vs "
+             f"{f(a['walking'])} N), against "
+             f"{100 * b['standing_sitting'] / a['standing_sitting']:.0f} % at high speed "
+             f"(paper: {100 * 34.8 / 45.5:.0f} % and {100 * 38.4 / 104.5:.0f} %). The mechanism "
+             "is the physical one the paper names: when the patient stands still the measured "
+             "EM2 speed is 0, the tanh compensation is 0, and the gear train sticks with whatever "
+             "friction it had locked in when it stopped (up to its breakaway, ~54 N at the strap "
+             "at 200 N; the static friction of the greased teeth is 1.67 times the sliding one, "
+             "docs/assumptions.md S4). With the earlier plain-LuGre line (breakaway only 25 % "
+             "above sliding, LuGre drift) the compensator's dither kept the line creeping and b) "
+             "looked almost perfect near zero speed; the elasto-plastic line sticks like teeth do.")
+    L.append("- **Still different from the paper:** b)'s low-speed error is a smaller share of "
+             "a)'s than on the real lift. In the simulated walking phase the CoM's vertical "
+             "oscillation (4.4 cm peak-to-peak at 1.4 Hz, peak 0.19 m/s) turns EM2 at up to "
+             "~85 rad/s, so most walking samples are on the sliding branch, where the tanh fit "
+             "is accurate; the sticking happens in the standing pauses and at the reversals. "
+             "Effects the simulator does not have and that a fit of (w2, F_d) cannot follow "
+             "either: friction varying with the gear angle (runout, mesh ripple), with "
+             "temperature and grease state, and participants who stand or shuffle longer than "
+             "the scenario's 0.8 s pauses. We did not add any of these to reach the paper's "
+             "numbers.")
+    L.append(f"- **Also different:** at high speed every compensated controller is 3-10 times "
+             f"better in simulation than on the real lift (b) {f(b['standing_sitting'])} vs "
+             "38.4 N). The simulated EM2 line away from zero speed is exactly a smooth function "
+             "of (w2, F) that the tanh fit approximates within ~15 %, and the simulated motor has "
+             "no torque ripple or cogging, the strap and harness no slip or play, the load cell "
+             "no mounting dynamics: the real lift's high-speed errors include effects of this "
+             "kind, which the simulator does not model.")
+    L.append(f"- The EM1 offset c) helps most at low speed ({f(c['walking'])} vs "
+             f"{f(b['walking'])} N for b); paper 15.7 vs 34.8 N) and changes little at high "
+             f"speed ({f(c['standing_sitting'])} vs {f(b['standing_sitting'])} N): EM2 turns at "
+             "about 18 rad/s when the output is still, far above the line's 4 rad/s Stribeck "
+             "speed, so it stays on the well-modelled sliding branch instead of sticking. The "
+             "walking oscillation still makes EM2 cross zero, which is why c) does not remove the "
+             "low-speed error entirely.")
+    L.append(f"- PID d) and DOB e) are of comparable size at low speed (walking "
+             f"{f(d['walking'])} vs {f(e['walking'])} N; paper 16.1 vs 15.3 N). At high speed the "
+             f"simulated DOB is better than the PID ({f(e['standing_sitting'])} vs "
+             f"{f(d['standing_sitting'])} N; paper 34.7 vs 29.7 N). Both are limited by the "
+             "80 Hz load cell (a sample is up to 12.5 ms old) and the strap's dynamics; the PID's "
+             "integral action lags the fast movements more than the DOB's estimate.")
+    ok5 = fid[best]["standing_sitting"] <= 10.0 and fid[best]["walking"] <= 10.0
+    L.append(f"- The best simulated controller is {LABELS[best]} "
+             f"({f(fid[best]['standing_sitting'])} / {f(fid[best]['walking'])} N, i.e. "
+             f"{100 * fid[best]['standing_sitting'] / 200:.1f} % / "
+             f"{100 * fid[best]['walking'] / 200:.1f} % of 200 N): the SPEC §8 requirement of "
+             f"<= 5 % (10 N) is {'met' if ok5 else 'not met'} in simulation (the paper's c) "
+             "reached 12 % / 7.8 %). The remaining low-speed error is the sticking line at "
+             "rest; the load-cell feedback (e) is what reduces it.\n")
 
     L.append("## Fall tests (paper Table fall)\n")
     L.append("Weights released while the lift unloads 150 N; detection at 0.90 m/s (encoder "

@@ -682,7 +682,9 @@ void bind_safety(py::module_& m) {
         .field("encoder_stale_periods", &SafetyConfig<S>::encoder_stale_periods,
                "Repeated encoder stamps allowed [-]")
         .field("load_cell_max_age", &SafetyConfig<S>::load_cell_max_age, "Oldest sample [s]")
-        .field("clock_tolerance", &SafetyConfig<S>::clock_tolerance, "Stamp ahead of time [s]");
+        .field("clock_tolerance", &SafetyConfig<S>::clock_tolerance, "Stamp ahead of time [s]")
+        .field("max_time_jump", &SafetyConfig<S>::max_time_jump,
+               "Largest advance of `time` per period [s]");
     auto& cls = b.finish();
     def_validation(cls, [](const SafetyConfig<S>& c) { return c.validate(); });
     cls.def_static("for_actuator", &SafetyConfig<S>::for_actuator, py::arg("params"),

@@ -9,4 +9,6 @@ PYBIND11_MODULE(_dualmotor, m) {
   dualmotor::py_bindings::bind_core(m);
   dualmotor::py_bindings::bind_friction(m);
   dualmotor::py_bindings::bind_filters(m);
+  dualmotor::py_bindings::bind_control(m);
+  dualmotor::py_bindings::bind_sim(m);
 }

@@ -1,0 +1,961 @@
+// SPDX-License-Identifier: MIT
+// Bindings of include/dualmotor/sim/ and the dualmotor_sim library: simulator configuration,
+// the simulated actuator, the recorder (as numpy arrays), scenarios (JSON <-> objects), the
+// closed-loop runner, identification and the paper's experiments. Long runs release the GIL.
+#include <dualmotor/sim/recorder_io.hpp>
+#include <dualmotor/sim/runner.hpp>
+#include <dualmotor/sim/sim.hpp>
+#include <memory>
+#include <optional>
+
+#include "common.hpp"
+#include "dualmotor_sim/experiments.hpp"
+#include "dualmotor_sim/identification.hpp"
+#include "dualmotor_sim/scenario_io.hpp"
+
+namespace dualmotor::py_bindings {
+
+namespace {
+
+using S = double;
+using namespace dualmotor::sim;  // NOLINT: a .cpp, not a header
+
+/// The recorded columns as a dict name -> 1-D float64 array (copied, no per-sample objects).
+py::dict recorder_dict(const Recorder<S>& rec) {
+  const std::size_t rows = rec.rows();
+  const std::size_t cols = rec.columns();
+  std::vector<py::array_t<double>> arrays;
+  std::vector<double*> ptrs;
+  arrays.reserve(cols);
+  for (std::size_t c = 0; c < cols; ++c) {
+    arrays.push_back(new_vector(rows));
+    ptrs.push_back(arrays.back().mutable_data());
+  }
+  {
+    py::gil_scoped_release release;
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (std::size_t c = 0; c < cols; ++c) ptrs[c][r] = static_cast<double>(rec.value(r, c));
+    }
+  }
+  py::dict d;
+  for (std::size_t c = 0; c < cols; ++c) {
+    const char* name = rec.column_name(c);
+    const std::string key =
+        name != nullptr ? std::string(name) : "extra" + std::to_string(c - kColFixedCount);
+    d[key.c_str()] = arrays[c];
+  }
+  return d;
+}
+
+std::vector<std::string> recorder_columns(const Recorder<S>& rec) {
+  std::vector<std::string> out;
+  for (std::size_t c = 0; c < rec.columns(); ++c) {
+    const char* name = rec.column_name(c);
+    out.emplace_back(name != nullptr ? std::string(name)
+                                     : "extra" + std::to_string(c - kColFixedCount));
+  }
+  return out;
+}
+
+/// A scenario from a load result, or ValueError with the loader's field-path messages.
+Scenario scenario_or_throw(const ScenarioLoad& l) {
+  if (!l.ok) throw py::value_error(l.error);
+  return l.scenario;
+}
+
+py::object json_module() { return py::module_::import("json"); }
+
+Scenario scenario_from_dict(const py::dict& d) {
+  const std::string text = json_module().attr("dumps")(d).cast<std::string>();
+  return scenario_or_throw(parse_scenario(text, "dict"));
+}
+
+py::dict scenario_to_dict(const Scenario& s) {
+  return json_module().attr("loads")(scenario_to_json(s));
+}
+
+std::string fixed_text(const char* p) { return std::string(p); }
+
+void bind_config(py::module_& m) {
+  py::enum_<PatientMode>(m, "PatientMode", "How the simulated patient moves.")
+      .value("IMPOSED", PatientMode::kImposed, "Follows the trajectory (assistance)")
+      .value("FREE", PatientMode::kFree, "Free body under gravity, strap and contact");
+
+  py::class_<Trajectory>(m, "Trajectory",
+                         "Imposed centre-of-mass trajectory: cubic Hermite through knots (t [s], "
+                         "y [m], v [m/s]), at most 512.")
+      .def(py::init<>())
+      .def(py::init([](const py::handle& t, const py::handle& y, const py::handle& v) {
+             auto ta = as_vector(t, "t");
+             auto ya = as_vector(y, "y");
+             auto va = as_vector(v, "v");
+             if (ya.shape(0) != ta.shape(0) || va.shape(0) != ta.shape(0)) {
+               throw py::value_error("t, y and v must have the same length");
+             }
+             Trajectory tr;
+             for (py::ssize_t i = 0; i < ta.shape(0); ++i) {
+               if (!tr.add(ta.at(i), ya.at(i), va.at(i))) {
+                 throw py::value_error("knot " + std::to_string(i) +
+                                       " rejected: times must increase, values be finite, at "
+                                       "most 512 knots");
+               }
+             }
+             return tr;
+           }),
+           py::arg("t"), py::arg("y"), py::arg("v"), "From knot arrays (ValueError if rejected).")
+      .def("clear", &Trajectory::clear, "Removes every knot.")
+      .def("add", &Trajectory::add, py::arg("t"), py::arg("y"), py::arg("v") = 0.0,
+           "Appends a knot; False when full, non-finite or t not increasing.")
+      .def("__len__", &Trajectory::size)
+      .def_property_readonly("end_time", &Trajectory::end_time, "Time of the last knot [s]")
+      .def(
+          "evaluate",
+          [](const Trajectory& tr, py::array_t<S> t) {
+            auto y = py::vectorize([&tr](S x) {
+              S a, b, c;
+              tr.evaluate(x, a, b, c);
+              return a;
+            })(t);
+            auto v = py::vectorize([&tr](S x) {
+              S a, b, c;
+              tr.evaluate(x, a, b, c);
+              return b;
+            })(t);
+            auto acc = py::vectorize([&tr](S x) {
+              S a, b, c;
+              tr.evaluate(x, a, b, c);
+              return c;
+            })(t);
+            return py::make_tuple(y, v, acc);
+          },
+          py::arg("t"), "(y [m], v [m/s], a [m/s^2]) at time(s) t [s] (vectorised).")
+      .def(
+          "to_dict",
+          [](const Trajectory& tr) {
+            std::vector<double> t, y, v;
+            for (std::size_t i = 0; i < tr.size(); ++i) {
+              t.push_back(tr[i].t);
+              y.push_back(tr[i].y);
+              v.push_back(tr[i].v);
+            }
+            py::dict d;
+            d["t"] = t;
+            d["y"] = y;
+            d["v"] = v;
+            return d;
+          },
+          "Knots as {'t': [...], 'y': [...], 'v': [...]}.")
+      .def_static(
+          "from_dict",
+          [](const py::dict& d) {
+            return py::type::of<Trajectory>()(d["t"], d["y"], d["v"]).cast<Trajectory>();
+          },
+          py::arg("data"), "Inverse of to_dict.")
+      .def(py::pickle([](const py::object& self) { return py::dict(self.attr("to_dict")()); },
+                      [](const py::dict& d) {
+                        return py::type::of<Trajectory>().attr("from_dict")(d).cast<Trajectory>();
+                      }))
+      .def("__eq__",
+           [](const py::object& a, const py::object& b) {
+             return py::isinstance<Trajectory>(b) && a.attr("to_dict")().equal(b.attr("to_dict")());
+           })
+      .def("__repr__", [](const Trajectory& tr) {
+        return "Trajectory(knots=" + std::to_string(tr.size()) +
+               ", end_time=" + repr_of(tr.end_time()) + ")";
+      });
+
+  StructBinder<StrapConfig> strap(m, "StrapConfig", "Strap spring-damper.");
+  strap.field("stiffness", &StrapConfig::stiffness, "k [N/m]")
+      .field("damping", &StrapConfig::damping, "c [N s/m]");
+  def_validation(strap.finish(), [](const StrapConfig& c) {
+    Validation v;
+    c.validate(v, "strap");
+    return v;
+  });
+  StructBinder<LineFrictionConfig>(m, "LineFrictionConfig", "True friction of a motor line.")
+      .field("enabled", &LineFrictionConfig::enabled, "False: frictionless line")
+      .field("lugre", &LineFrictionConfig::lugre, "LuGreConfig at the motor shaft")
+      .field("elastic_fraction", &LineFrictionConfig::elastic_fraction,
+             "Elasto-plastic breakaway deflection / Coulomb deflection [-], 0 = classic LuGre")
+      .field("mu_load_static", &LineFrictionConfig::mu_load_static,
+             "Static dry torque per newton of load [N m/N], 0 = mu_load")
+      .field("elastic_damping", &LineFrictionConfig::elastic_damping,
+             "Damping of the pre-sliding deflection [N m s/rad]")
+      .finish();
+  StructBinder<BrakeServoConfig>(m, "BrakeServoConfig",
+                                 "True brake: servo (rate limit, delay) and caliper torque map.")
+      .field("max_torque", &BrakeServoConfig::max_torque, "Kinetic torque at full_angle [N m]")
+      .field("static_ratio", &BrakeServoConfig::static_ratio, "Static / kinetic [-]")
+      .field("contact_angle", &BrakeServoConfig::contact_angle, "Pads touch [rad]")
+      .field("full_angle", &BrakeServoConfig::full_angle, "max_torque reached [rad]")
+      .field("preload_fraction", &BrakeServoConfig::preload_fraction, "Preload torque share [-]")
+      .field("preload_span", &BrakeServoConfig::preload_span, "Travel to the preload [-]")
+      .field("progressive", &BrakeServoConfig::progressive, "Progressive stiffness [-]")
+      .field("angle_min", &BrakeServoConfig::angle_min, "Servo travel, lower end [rad]")
+      .field("angle_max", &BrakeServoConfig::angle_max, "Servo travel, upper end [rad]")
+      .field("rate_limit", &BrakeServoConfig::rate_limit, "Servo slew rate [rad/s]")
+      .field("delay", &BrakeServoConfig::delay, "Command -> motion delay [s]")
+      .field("normally_closed", &BrakeServoConfig::normally_closed, "Closes without power")
+      .field("initial_angle", &BrakeServoConfig::initial_angle, "Angle at t = 0 [rad]")
+      .finish()
+      .def(
+          "torque_at",
+          [](const BrakeServoConfig& c, py::array_t<S> a) {
+            return py::vectorize([&c](S x) { return c.torque_at(x); })(a);
+          },
+          py::arg("angle"), "Kinetic torque [N m] at servo angle(s) [rad] (vectorised).");
+  StructBinder<TorqueLoopConfig>(m, "TorqueLoopConfig", "Driver current loop.")
+      .field("bandwidth", &TorqueLoopConfig::bandwidth, "Closed-loop bandwidth [rad/s]")
+      .field("torque_gain", &TorqueLoopConfig::torque_gain, "True / commanded torque [-]")
+      .finish();
+  StructBinder<Em1DriverConfig>(m, "Em1DriverConfig", "ESCON-class EM1 driver.")
+      .field("torque_loop", &Em1DriverConfig::torque_loop, "TorqueLoopConfig")
+      .field("rate", &Em1DriverConfig::rate, "Velocity-loop rate [Hz]")
+      .field("kp", &Em1DriverConfig::kp, "Proportional gain [N m s/rad]")
+      .field("ki", &Em1DriverConfig::ki, "Integral gain [N m/rad]")
+      .field("max_speed", &Em1DriverConfig::max_speed, "Set-point clamp [rad/s]")
+      .finish();
+  StructBinder<PatientConfig>(m, "PatientConfig", "The simulated body on the strap.")
+      .field("mass", &PatientConfig::mass, "Body mass [kg]")
+      .field("initial_mode", &PatientConfig::initial_mode, "PatientMode at t = 0")
+      .field("initial_height", &PatientConfig::initial_height, "y at t = 0 (free mode) [m]")
+      .field("fall_time", &PatientConfig::fall_time, "Legs give way at [s] (inf: never)")
+      .field("residual_support", &PatientConfig::residual_support, "Leg force / weight [-]")
+      .field("residual_time_constant", &PatientConfig::residual_time_constant, "Its decay [s]")
+      .field("contact_enabled", &PatientConfig::contact_enabled, "Floor/chair contact")
+      .field("contact_height", &PatientConfig::contact_height, "Contact starts at [m]")
+      .field("contact_stiffness", &PatientConfig::contact_stiffness, "[N/m]")
+      .field("contact_damping", &PatientConfig::contact_damping, "[N s/m]")
+      .field("g", &PatientConfig::g, "Gravitational acceleration [m/s^2]")
+      .finish();
+  StructBinder<PlantConfig> plant(m, "PlantConfig", "The simulated mechanics.");
+  plant.field("actuator", &PlantConfig::actuator, "True ActuatorParams")
+      .field("friction1", &PlantConfig::friction1, "EM1-line LineFrictionConfig")
+      .field("friction2", &PlantConfig::friction2, "EM2-line LineFrictionConfig")
+      .field("strap", &PlantConfig::strap, "StrapConfig")
+      .field("brake", &PlantConfig::brake, "BrakeServoConfig")
+      .field("em1_driver", &PlantConfig::em1_driver, "Em1DriverConfig")
+      .field("em2_driver", &PlantConfig::em2_driver, "TorqueLoopConfig of EM2")
+      .field("patient", &PlantConfig::patient, "PatientConfig")
+      .field("trajectory", &PlantConfig::trajectory, "Trajectory (imposed mode)")
+      .field("initial_tension", &PlantConfig::initial_tension, "[N]; < 0: the weight")
+      .field("dt", &PlantConfig::dt, "Physics step [s]");
+  def_validation(plant.finish(), [](const PlantConfig& c) { return c.validate(); });
+  StructBinder<EncoderConfig> enc(m, "EncoderConfig", "Simulated encoder.");
+  enc.field("counts_per_rev", &EncoderConfig::counts_per_rev, "Counts per revolution [-]")
+      .field("sample_rate", &EncoderConfig::sample_rate, "[Hz]")
+      .field("delay", &EncoderConfig::delay, "Transport delay [s]")
+      .field("speed_cutoff", &EncoderConfig::speed_cutoff, "Speed low-pass [Hz], 0 = raw");
+  enc.finish();
+  StructBinder<LoadCellConfig> cell(m, "LoadCellConfig", "Simulated HX711-class load cell.");
+  cell.field("sample_rate", &LoadCellConfig::sample_rate, "Conversions per second [Hz]")
+      .field("noise_sd", &LoadCellConfig::noise_sd, "White noise sd [N]")
+      .field("resolution", &LoadCellConfig::resolution, "Quantisation [N]")
+      .field("delay", &LoadCellConfig::delay, "Transport delay [s]")
+      .field("offset", &LoadCellConfig::offset, "Zero offset [N]")
+      .field("gain_error", &LoadCellConfig::gain_error, "Relative scale error [-]")
+      .field("range", &LoadCellConfig::range, "Saturation +-range [N]");
+  cell.finish();
+  StructBinder<SimConfig> simc(m, "SimConfig", "Plant + sensors + noise seed.");
+  simc.field("plant", &SimConfig::plant, "PlantConfig")
+      .field("encoder1", &SimConfig::encoder1, "EncoderConfig of EM1")
+      .field("encoder2", &SimConfig::encoder2, "EncoderConfig of EM2")
+      .field("load_cell", &SimConfig::load_cell, "LoadCellConfig")
+      .field("seed", &SimConfig::seed, "Noise seed (same seed: bit-identical run)");
+  def_validation(simc.finish(), [](const SimConfig& c) { return c.validate(); });
+
+  m.def("prototype_plant_config", &prototype_plant_config,
+        "The simulated prototype's true mechanics (docs/assumptions.md).");
+  m.def("prototype_sim_config", &prototype_sim_config, py::arg("seed") = 1,
+        "The simulated prototype with its sensors.");
+}
+
+void bind_actuator_sim(py::module_& m) {
+  py::class_<Patient>(m, "Patient", "State of the simulated patient (read-only view).")
+      .def_property_readonly("y", &Patient::y, "Centre-of-mass height [m]")
+      .def_property_readonly("yd", &Patient::yd, "Centre-of-mass speed [m/s]")
+      .def_property_readonly("mode", &Patient::mode, "PatientMode")
+      .def_property_readonly("fallen", &Patient::fallen, "Legs gave way")
+      .def_property_readonly("fall_instant", &Patient::fall_instant, "[s]")
+      .def_property_readonly("last_contact_force", &Patient::last_contact_force, "[N]")
+      .def_property_readonly("last_leg_force", &Patient::last_leg_force, "[N]")
+      .def_property_readonly("mechanical_energy", &Patient::mechanical_energy, "[J]");
+
+  py::class_<Plant>(m, "Plant", "True state of the simulated mechanics (read-only view).")
+      .def_property_readonly("time", &Plant::time, "[s]")
+      .def_property_readonly("steps", &Plant::steps, "Physics steps taken")
+      .def_property_readonly("theta1", &Plant::theta1, "EM1 angle [rad]")
+      .def_property_readonly("theta2", &Plant::theta2, "EM2 angle [rad]")
+      .def_property_readonly("w1", &Plant::w1, "EM1 speed [rad/s]")
+      .def_property_readonly("w2", &Plant::w2, "EM2 speed [rad/s]")
+      .def_property_readonly("x0", &Plant::x0, "Strap position [m]")
+      .def_property_readonly("v0", &Plant::v0, "Strap speed [m/s]")
+      .def_property_readonly("tau1", &Plant::tau1, "EM1 torque applied [N m]")
+      .def_property_readonly("tau2", &Plant::tau2, "EM2 torque applied [N m]")
+      .def_property_readonly("friction1", &Plant::friction1, "EM1-line friction [N m]")
+      .def_property_readonly("friction2", &Plant::friction2, "EM2-line friction [N m]")
+      .def_property_readonly("strap_tension", &Plant::strap_tension, "True tension [N]")
+      .def_property_readonly("brake_torque", &Plant::brake_torque, "Brake torque magnitude [N m]")
+      .def_property_readonly("stuck", &Plant::stuck, "Brake holds (w2 = 0)")
+      .def_property_readonly("brake_capacity", &Plant::brake_capacity, "Kinetic capacity [N m]")
+      .def_property_readonly("energy", &Plant::energy, "Stored mechanical energy [J]")
+      .def_property_readonly("input_work", &Plant::input_work, "Motor work [J]")
+      .def_property_readonly("brake_work", &Plant::brake_work, "Brake work [J]")
+      .def_property_readonly("nonfinite_commands", &Plant::nonfinite_commands,
+                             "Non-finite command values replaced")
+      .def_property_readonly("patient", py::overload_cast<>(&Plant::patient, py::const_),
+                             py::return_value_policy::reference_internal, "Patient view")
+      .def_property_readonly(
+          "config", [](const Plant& p) { return p.config(); }, "PlantConfig (a copy)");
+
+  py::enum_<SensorId>(m, "SensorId", "A simulated sensor.")
+      .value("ENCODER1", SensorId::kEncoder1)
+      .value("ENCODER2", SensorId::kEncoder2)
+      .value("LOAD_CELL", SensorId::kLoadCell);
+
+  py::class_<SimulatedActuator<S>>(
+      m, "SimulatedActuator",
+      "The simulated lift behind the Actuator interface: read() -> Measurements, write(Command), "
+      "advance(dt_control) runs the physics (finer steps) and the sensors.")
+      .def(py::init([](const SimConfig& c) {
+             throw_if_invalid(c.validate());
+             return std::make_unique<SimulatedActuator<S>>(c);
+           }),
+           py::arg("config") = prototype_sim_config(1), "ValueError when config is invalid.")
+      .def("reset", &SimulatedActuator<S>::reset, "Back to t = 0 (same seed).")
+      .def(
+          "read",
+          [](SimulatedActuator<S>& a) {
+            Measurements<S> out;
+            a.read(out);
+            return out;
+          },
+          "Measurements the controller sees now (sampled, delayed, noisy, stamped).")
+      .def("write", &SimulatedActuator<S>::write, py::arg("command"),
+           "Applies a Command (non-finite values are replaced by 0 and counted).")
+      .def(
+          "advance",
+          [](SimulatedActuator<S>& a, S dt) {
+            check_dt(dt);
+            if (dt > 10.0) throw py::value_error("dt = " + std::to_string(dt) + " > 10 s");
+            py::gil_scoped_release release;
+            a.advance(dt);
+          },
+          py::arg("dt"), "Advances by dt [s] (rounded to physics steps), without the GIL.")
+      .def("inject_faults", &SimulatedActuator<S>::inject_faults, py::arg("bits"),
+           "Raises FaultFlag bits (driver bits disable that driver).")
+      .def("clear_faults", &SimulatedActuator<S>::clear_faults, py::arg("bits"), "Clears bits.")
+      .def("set_power", &SimulatedActuator<S>::set_power, py::arg("on"),
+           "Power on/off (off: drivers and servo unpowered).")
+      .def("freeze_sensor", &SimulatedActuator<S>::freeze_sensor, py::arg("sensor"), py::arg("on"),
+           "A frozen sensor stops publishing (stale data).")
+      .def("nan_sensor", &SimulatedActuator<S>::nan_sensor, py::arg("sensor"), py::arg("on"),
+           "The sensor reports NaN.")
+      .def_property_readonly("faults", &SimulatedActuator<S>::faults, "FaultFlag bits")
+      .def_property_readonly("time", &SimulatedActuator<S>::time, "Simulation time [s]")
+      .def_property_readonly("plant", py::overload_cast<>(&SimulatedActuator<S>::plant, py::const_),
+                             py::return_value_policy::reference_internal, "True state (Plant)")
+      .def_property_readonly(
+          "last_command", [](const SimulatedActuator<S>& a) { return a.last_command(); },
+          "Last Command written")
+      .def_property_readonly(
+          "config", [](const SimulatedActuator<S>& a) { return a.config(); }, "SimConfig (a copy)")
+      .def("__repr__", [](const SimulatedActuator<S>& a) {
+        return "SimulatedActuator(time=" + repr_of(a.time()) + ", x0=" + repr_of(a.plant().x0()) +
+               ", tension=" + repr_of(a.plant().strap_tension()) + ")";
+      });
+
+  py::class_<Recorder<S>>(m, "Recorder",
+                          "Preallocated log of the simulation (fixed columns + extra ones).")
+      .def(py::init([](std::size_t capacity, std::size_t extra) {
+             if (capacity > (std::size_t{1} << 26)) {
+               throw py::value_error("capacity = " + std::to_string(capacity) +
+                                     " is outside the valid range [0, 67108864]");
+             }
+             return Recorder<S>(capacity, extra);
+           }),
+           py::arg("capacity"), py::arg("extra") = 0, "Rows reserved, extra columns (<= 16).")
+      .def(
+          "record",
+          [](Recorder<S>& r, const SimulatedActuator<S>& a, int mode, const py::handle& extra) {
+            if (extra.is_none()) return r.record(a, mode);
+            auto e = as_vector(extra, "extra");
+            return r.record(a, mode, e.data(), static_cast<std::size_t>(e.shape(0)));
+          },
+          py::arg("actuator"), py::arg("mode") = 0, py::arg("extra") = py::none(),
+          "Appends a row; False when full (counted in `dropped`).")
+      .def("clear", &Recorder<S>::clear, "Removes every row.")
+      .def_property_readonly("rows", &Recorder<S>::rows, "Rows recorded")
+      .def_property_readonly("capacity", &Recorder<S>::capacity, "Rows reserved")
+      .def_property_readonly("dropped", &Recorder<S>::dropped, "Rows that did not fit")
+      .def_property_readonly("columns", &recorder_columns, "Column names")
+      .def("to_dict", &recorder_dict, "Columns as a dict of 1-D numpy arrays (copies).")
+      .def(
+          "write_csv",
+          [](const Recorder<S>& r, const std::string& path) {
+            if (!write_csv(r, path)) throw py::value_error("cannot write " + path);
+          },
+          py::arg("path"), "Writes the log as CSV (%.17g: exact round trip).")
+      .def("__len__", &Recorder<S>::rows)
+      .def("__repr__", [](const Recorder<S>& r) {
+        return "Recorder(rows=" + std::to_string(r.rows()) +
+               ", columns=" + std::to_string(r.columns()) + ")";
+      });
+}
+
+void bind_scenarios(py::module_& m) {
+  py::enum_<PhaseKind>(m, "PhaseKind", "Kind of motion phase.")
+      .value("HOLD", PhaseKind::kHold)
+      .value("SIT_TO_STAND", PhaseKind::kSitToStand)
+      .value("STAND_TO_SIT", PhaseKind::kStandToSit)
+      .value("WALK", PhaseKind::kWalk)
+      .value("MOVE", PhaseKind::kMove)
+      .value("FALL", PhaseKind::kFall);
+  StructBinder<Phase> ph(m, "Phase", "One motion phase of a scenario (docs/scenarios.md).");
+  ph.field("kind", &Phase::kind, "PhaseKind")
+      .field("duration", &Phase::duration, "Length [s] (walk: computed)")
+      .field("height", &Phase::height, "Rise/descent of the CoM [m]")
+      .field("distance", &Phase::distance, "Walk distance [m]")
+      .field("speed", &Phase::speed, "Gait speed [m/s]")
+      .field("step_length", &Phase::step_length, "Step length [m]")
+      .field("amplitude", &Phase::amplitude, "Vertical CoM oscillation [m]")
+      .field("residual_support", &Phase::residual_support, "Fall: leg force / weight [-]")
+      .field("residual_time_constant", &Phase::residual_time_constant, "Fall: decay [s]");
+  ph.finish()
+      .def("length", &Phase::length, "Duration [s]")
+      .def("height_change", &Phase::height_change, "Signed CoM change [m]");
+  py::enum_<OperatorAction>(m, "OperatorAction", "Scheduled operator action.")
+      .value("ASSIST", OperatorAction::kAssist)
+      .value("TRANSFER", OperatorAction::kTransfer)
+      .value("MOVE", OperatorAction::kMove)
+      .value("STOP", OperatorAction::kStop)
+      .value("SET_MASS", OperatorAction::kSetMass)
+      .value("RESET", OperatorAction::kReset);
+  StructBinder<OperatorEvent>(m, "OperatorEvent", "A scheduled operator action.")
+      .field("time", &OperatorEvent::time, "When [s]")
+      .field("action", &OperatorEvent::action, "OperatorAction")
+      .field("value", &OperatorEvent::value, "Force [N], speed [m/s] or mass [kg]")
+      .finish();
+  StructBinder<PatientSpec>(m, "PatientSpec", "The scenario's patient.")
+      .field("mass", &PatientSpec::mass, "[kg]")
+      .field("initial_height", &PatientSpec::initial_height, "CoM at t = 0 [m]")
+      .field("hanging", &PatientSpec::hanging, "Free body from t = 0")
+      .field("contact_height", &PatientSpec::contact_height, "Contact starts at [m]")
+      .field("contact", &PatientSpec::contact, "False: no contact at all")
+      .field("initial_strap_force", &PatientSpec::initial_strap_force, "[N]; < 0: the weight")
+      .finish();
+  StructBinder<ControllerSpec>(m, "ControllerSpec", "The scenario's controller settings.")
+      .field("algorithm", &ControllerSpec::algorithm, "ForceAlgorithm")
+      .field("fall_deceleration", &ControllerSpec::fall_deceleration, "a_d [m/s^2]")
+      .field("fall_max_force", &ControllerSpec::fall_max_force, "Brake at its maximum")
+      .field("fall_detect_speed", &ControllerSpec::fall_detect_speed, "[m/s]")
+      .finish();
+  StructBinder<SimSpec>(m, "SimSpec", "Rates, length and seed.")
+      .field("duration", &SimSpec::duration, "Simulated time [s]")
+      .field("control_rate", &SimSpec::control_rate, "[Hz]")
+      .field("physics_rate", &SimSpec::physics_rate, "[Hz], a multiple of control_rate")
+      .field("seed", &SimSpec::seed, "Sensor-noise seed")
+      .finish();
+
+  py::class_<Scenario>(
+      m, "Scenario",
+      "A scenario as data (the JSON schema of examples/scenarios, docs/scenarios.md). "
+      "to_dict()/from_dict() use the file format; load with load_scenario/builtin_scenario.")
+      .def(py::init<>())
+      .def_property(
+          "name", [](const Scenario& s) { return fixed_text(s.name.data()); },
+          [](Scenario& s, const std::string& v) { s.set_name(v.c_str()); }, "Identifier")
+      .def_property(
+          "description", [](const Scenario& s) { return fixed_text(s.description.data()); },
+          [](Scenario& s, const std::string& v) { s.set_description(v.c_str()); }, "Text")
+      .def_readwrite("patient", &Scenario::patient, "PatientSpec")
+      .def_readwrite("controller", &Scenario::controller, "ControllerSpec")
+      .def_readwrite("sim", &Scenario::sim, "SimSpec")
+      .def_property(
+          "phases",
+          [](const Scenario& s) {
+            return std::vector<Phase>(s.phases.begin(), s.phases.begin() + s.phase_count);
+          },
+          [](Scenario& s, const std::vector<Phase>& v) {
+            if (v.size() > kScenarioMaxPhases) {
+              throw py::value_error("scenario.phase_count = " + std::to_string(v.size()) +
+                                    " is outside the valid range [0, 48]");
+            }
+            s.phase_count = 0;
+            for (const Phase& p : v) s.add_phase(p);
+          },
+          "Motion phases (list of Phase, at most 48; assign a new list to change)")
+      .def_property(
+          "events",
+          [](const Scenario& s) {
+            return std::vector<OperatorEvent>(s.events.begin(), s.events.begin() + s.event_count);
+          },
+          [](Scenario& s, const std::vector<OperatorEvent>& v) {
+            if (v.size() > kScenarioMaxEvents) {
+              throw py::value_error("scenario.event_count = " + std::to_string(v.size()) +
+                                    " is outside the valid range [0, 48]");
+            }
+            s.event_count = 0;
+            for (const OperatorEvent& e : v) s.add_event(e);
+          },
+          "Operator schedule (list of OperatorEvent, time order, at most 48)")
+      .def("phase_start", &Scenario::phase_start, py::arg("i"), "Start time of phase i [s]")
+      .def("fall_time", &Scenario::fall_time, "Start of the fall phase [s] (inf: none)")
+      .def("to_json", &scenario_to_json, "The scenario file text (every field).")
+      .def_static(
+          "from_json",
+          [](const std::string& text) { return scenario_or_throw(parse_scenario(text, "json")); },
+          py::arg("text"), "Parses scenario JSON (ValueError naming the field path).")
+      .def("to_dict", &scenario_to_dict, "The scenario file's JSON as a dict.")
+      .def_static("from_dict", &scenario_from_dict, py::arg("data"),
+                  "Inverse of to_dict (ValueError naming the field path).")
+      .def(py::pickle([](const Scenario& s) { return scenario_to_json(s); },
+                      [](const std::string& text) {
+                        return scenario_or_throw(parse_scenario(text, "pickle"));
+                      }))
+      .def("__eq__",
+           [](const Scenario& a, const py::object& b) {
+             return py::isinstance<Scenario>(b) &&
+                    scenario_to_json(a) == scenario_to_json(b.cast<Scenario>());
+           })
+      .def("__copy__", [](const Scenario& s) { return Scenario(s); })
+      .def("__deepcopy__", [](const Scenario& s, const py::dict&) { return Scenario(s); })
+      .def(
+          "validate", [](const Scenario& s) { return validation_list(s.validate()); },
+          "Every problem (field path, value, range); empty when valid.")
+      .def(
+          "check", [](const Scenario& s) { throw_if_invalid(s.validate()); },
+          "ValueError listing every problem.")
+      .def("__repr__", [](const Scenario& s) {
+        return "Scenario(name=" + repr_of(fixed_text(s.name.data())) +
+               ", phases=" + std::to_string(s.phase_count) +
+               ", events=" + std::to_string(s.event_count) +
+               ", duration=" + repr_of(s.sim.duration) + ")";
+      });
+
+  m.def(
+      "load_scenario",
+      [](const std::string& path) { return scenario_or_throw(load_scenario_file(path)); },
+      py::arg("path"), "Reads a scenario JSON file (ValueError naming the file and field).");
+  m.def(
+      "builtin_scenario",
+      [](const std::string& name) { return scenario_or_throw(builtin_scenario(name)); },
+      py::arg("name"), "An embedded scenario (ValueError listing the names when unknown).");
+  m.def("builtin_scenario_names", &builtin_scenario_names, "Names of the embedded scenarios.");
+  m.def("builtin_scenario_text", &builtin_scenario_text, py::arg("name"),
+        "JSON text of an embedded scenario ('' when unknown).");
+  m.def(
+      "parse_algorithm",
+      [](const std::string& name) {
+        ForceAlgorithm a{};
+        if (!parse_algorithm(name, a)) {
+          throw py::value_error("unknown controller '" + name +
+                                "' (open_loop, friction_comp, friction_comp_offset, pid, dob, "
+                                "friction_offset_dob, or a..e)");
+        }
+        return a;
+      },
+      py::arg("name"), "ForceAlgorithm from its identifier or paper letter.");
+  m.def("algorithm_name", &algorithm_name, py::arg("algorithm"),
+        "Identifier of a ForceAlgorithm ('dob', ...).");
+  m.def(
+      "algorithm_label",
+      [](ForceAlgorithm a) {
+        for (const AlgorithmName& n : kAlgorithmNames) {
+          if (n.algorithm == a) return std::string(n.label);
+        }
+        return std::string("?");
+      },
+      py::arg("algorithm"), "The paper's label ('e) DOB', ...).");
+
+  StructBinder<TrajectoryBuild>(m, "TrajectoryBuild", "Result of build_trajectory.")
+      .field("ok", &TrajectoryBuild::ok, "Every phase fitted")
+      .field("failed_phase", &TrajectoryBuild::failed_phase, "Phase that did not fit")
+      .field("knots", &TrajectoryBuild::knots, "Knots written")
+      .field("end_time", &TrajectoryBuild::end_time, "Motion end [s]")
+      .field("min_height", &TrajectoryBuild::min_height, "Lowest CoM [m]")
+      .field("max_height", &TrajectoryBuild::max_height, "Highest CoM [m]")
+      .field("peak_speed", &TrajectoryBuild::peak_speed, "Largest |speed| at the knots [m/s]")
+      .finish();
+  m.def(
+      "build_trajectory",
+      [](const Scenario& s) {
+        Trajectory t;
+        const TrajectoryBuild b = build_trajectory(s, t);
+        return py::make_tuple(b, t);
+      },
+      py::arg("scenario"), "(TrajectoryBuild, Trajectory) of the scenario's phases.");
+  m.def(
+      "make_sim_config",
+      [](const Scenario& s, const SimConfig& base) {
+        throw_if_invalid(s.validate());
+        SimConfig out;
+        if (!make_sim_config(s, base, out)) {
+          throw py::value_error("the scenario's phases do not fit into a trajectory");
+        }
+        return out;
+      },
+      py::arg("scenario"), py::arg("base") = prototype_sim_config(1),
+      "The SimConfig of a scenario (patient, trajectory, rates, seed) on top of `base`.");
+}
+
+/// The controller the CLI and the experiments use for scenario `s`: the preset of its
+/// algorithm with the compensator and brake calibration identified on the simulated plant.
+LiftConfig<S> identified_lift_config(const Scenario& s) {
+  py::gil_scoped_release release;
+  return lift_config_for(s, prototype_identification());
+}
+
+/// Owns a ScenarioRunner (large, non-movable members: heap-allocated once).
+struct PyRunner {
+  std::unique_ptr<ScenarioRunner<S>> r;
+};
+
+py::dict run_log(const ScenarioRunner<S>& r) { return recorder_dict(r.recorder()); }
+
+void bind_runner(py::module_& m) {
+  py::class_<PyRunner>(
+      m, "ScenarioRunner",
+      "Closed loop: SimulatedActuator + LiftController + Recorder, operator schedule from the "
+      "scenario. step() runs one control period; run() runs to the end in C++ without the GIL.")
+      .def(py::init([](const Scenario& s, const SimConfig& base,
+                       const std::optional<LiftConfig<S>>& lift_opt) {
+             throw_if_invalid(s.validate());
+             const LiftConfig<S> lift = lift_opt ? *lift_opt : identified_lift_config(s);
+             throw_if_invalid(lift.validate());
+             SimConfig sc;
+             if (!make_sim_config(s, base, sc)) {
+               throw py::value_error("the scenario's phases do not fit into a trajectory");
+             }
+             throw_if_invalid(sc.validate());
+             PyRunner p;
+             py::gil_scoped_release release;
+             p.r = std::make_unique<ScenarioRunner<S>>(s, sc, lift);
+             return p;
+           }),
+           py::arg("scenario"), py::arg("sim_config") = prototype_sim_config(1),
+           py::arg("lift_config") = py::none(),
+           "ValueError when the scenario or a configuration is invalid. The scenario sets the "
+           "patient, trajectory, rates and seed on top of `sim_config`; lift_config defaults to "
+           "lift_config_for(scenario, prototype_identification()).")
+      .def(
+          "step", [](PyRunner& p) { return p.r->step(); }, "One control period; False at the end.")
+      .def(
+          "run",
+          [](PyRunner& p) {
+            py::gil_scoped_release release;
+            p.r->run();
+          },
+          "Runs to the end (C++, GIL released).")
+      .def_property_readonly(
+          "steps", [](const PyRunner& p) { return p.r->steps(); }, "Periods run")
+      .def_property_readonly(
+          "total_steps", [](const PyRunner& p) { return p.r->total_steps(); }, "Periods in all")
+      .def_property_readonly(
+          "dt", [](const PyRunner& p) { return p.r->dt(); }, "Control period [s]")
+      .def_property_readonly(
+          "refusals", [](const PyRunner& p) { return p.r->refusals(); }, "Refused requests")
+      .def_property_readonly(
+          "status", [](const PyRunner& p) { return p.r->controller().status(); },
+          "The controller's LiftStatus")
+      .def_property_readonly(
+          "time", [](const PyRunner& p) { return p.r->actuator().time(); }, "Sim time [s]")
+      .def_property_readonly(
+          "plant", [](const PyRunner& p) -> const Plant& { return p.r->actuator().plant(); },
+          py::return_value_policy::reference_internal, "True state (Plant)")
+      .def(
+          "inject_faults",
+          [](PyRunner& p, std::uint32_t bits) { p.r->actuator().inject_faults(bits); },
+          py::arg("bits"), "Raises FaultFlag bits on the simulated actuator.")
+      .def(
+          "log", [](const PyRunner& p) { return run_log(*p.r); },
+          "Recorded columns so far: dict name -> 1-D numpy array (copies).")
+      .def(
+          "write_csv",
+          [](const PyRunner& p, const std::string& path) {
+            if (!write_csv(p.r->recorder(), path)) throw py::value_error("cannot write " + path);
+          },
+          py::arg("path"), "Writes the log as CSV.")
+      .def("__repr__", [](const PyRunner& p) {
+        return "ScenarioRunner(scenario=" + repr_of(fixed_text(p.r->scenario().name.data())) +
+               ", steps=" + std::to_string(p.r->steps()) + "/" +
+               std::to_string(p.r->total_steps()) + ")";
+      });
+
+  m.def(
+      "run_scenario",
+      [](const Scenario& s, const std::optional<LiftConfig<S>>& lift,
+         const std::optional<SimConfig>& sim) {
+        throw_if_invalid(s.validate());
+        const LiftConfig<S> lc = lift ? *lift : identified_lift_config(s);
+        const SimConfig base = sim ? *sim : prototype_sim_config(s.sim.seed);
+        throw_if_invalid(lc.validate());
+        SimConfig sc;
+        if (!make_sim_config(s, base, sc)) {
+          throw py::value_error("the scenario's phases do not fit into a trajectory");
+        }
+        throw_if_invalid(sc.validate());
+        std::unique_ptr<ScenarioRunner<S>> r;
+        {
+          py::gil_scoped_release release;
+          r = std::make_unique<ScenarioRunner<S>>(s, sc, lc);
+          r->run();
+        }
+        return run_log(*r);
+      },
+      py::arg("scenario"), py::arg("lift_config") = py::none(), py::arg("sim_config") = py::none(),
+      "Runs a whole scenario closed-loop in C++ (GIL released).\n\n"
+      "Parameters\n----------\nscenario : Scenario\nlift_config : LiftConfig, optional\n"
+      "    Default: lift_config_for(scenario, prototype_identification()), the preset of the\n"
+      "    scenario's algorithm and fall settings with the compensator and brake calibration\n"
+      "    identified on the simulated plant (what run_trial and the CLI use).\n"
+      "sim_config : SimConfig, optional\n    Default: prototype_sim_config(scenario.sim.seed).\n\n"
+      "Returns\n-------\ndict of str -> numpy.ndarray\n    Every recorded column (time [s], x0 "
+      "[m], v0 [m/s], force_measured [N], mode, ...), one row per control period.");
+}
+
+void bind_identification(py::module_& m) {
+  StructBinder<FrictionSweepOptions>(m, "FrictionSweepOptions", "Friction measurement settings.")
+      .field("speeds", &FrictionSweepOptions::speeds, "Output speed levels [m/s]")
+      .field("loads", &FrictionSweepOptions::loads, "Constant strap loads [N]")
+      .field("em1_offset", &FrictionSweepOptions::em1_offset, "EM1 speed of offset runs [rad/s]")
+      .field("w_s", &FrictionSweepOptions::w_s, "tanh speed scale [rad/s]")
+      .field("settle", &FrictionSweepOptions::settle, "Time before averaging [s]")
+      .field("average", &FrictionSweepOptions::average, "Averaging window [s]")
+      .field("rate", &FrictionSweepOptions::rate, "Bench speed-loop rate [Hz]")
+      .field("seed", &FrictionSweepOptions::seed, "Sensor-noise seed")
+      .finish();
+  StructBinder<FrictionPoint>(m, "FrictionPoint", "One steady-state friction point.")
+      .field("v0", &FrictionPoint::v0, "[m/s]")
+      .field("w1", &FrictionPoint::w1, "[rad/s]")
+      .field("w2", &FrictionPoint::w2, "[rad/s]")
+      .field("load", &FrictionPoint::load, "[N]")
+      .field("tau2", &FrictionPoint::tau2, "EM2 torque command [N m]")
+      .field("friction", &FrictionPoint::friction, "tau2 - r load / R2 [N m]")
+      .field("offset", &FrictionPoint::offset, "EM1 ran at the offset speed")
+      .finish();
+  StructBinder<FrictionIdentification>(m, "FrictionIdentification", "Friction sweep + fit.")
+      .list_field("points", &FrictionIdentification::points, "list of FrictionPoint")
+      .field("fit", &FrictionIdentification::fit, "FitResult")
+      .field("options", &FrictionIdentification::options, "FrictionSweepOptions")
+      .finish();
+  StructBinder<BrakeSweepOptions>(m, "BrakeSweepOptions", "Brake calibration settings.")
+      .field("angle_min", &BrakeSweepOptions::angle_min, "[rad]")
+      .field("angle_max", &BrakeSweepOptions::angle_max, "[rad]")
+      .field("angle_step", &BrakeSweepOptions::angle_step, "[rad]")
+      .field("em1_speed", &BrakeSweepOptions::em1_speed, "[rad/s]")
+      .field("slip_time", &BrakeSweepOptions::slip_time, "[s]")
+      .field("average", &BrakeSweepOptions::average, "[s]")
+      .field("max_time", &BrakeSweepOptions::max_time, "[s]")
+      .field("seed", &BrakeSweepOptions::seed, "Sensor-noise seed")
+      .finish();
+  StructBinder<BrakePoint>(m, "BrakePoint", "One angle of the brake calibration.")
+      .field("angle", &BrakePoint::angle, "[rad]")
+      .field("force", &BrakePoint::force, "Slipping strap force [N]")
+      .field("torque", &BrakePoint::torque, "force r / R2 [N m]")
+      .field("slipped", &BrakePoint::slipped, "Else the force is a lower bound")
+      .finish();
+  StructBinder<BrakeIdentification>(m, "BrakeIdentification", "Brake sweep + line fit.")
+      .list_field("points", &BrakeIdentification::points, "list of BrakePoint")
+      .field("fit", &BrakeIdentification::fit, "BrakeFit")
+      .field("calibration", &BrakeIdentification::calibration, "BrakeCalibration from the fit")
+      .field("saturated_from", &BrakeIdentification::saturated_from, "First saturated index")
+      .finish();
+  StructBinder<Identification>(m, "Identification", "Friction and brake identification.")
+      .field("friction", &Identification::friction, "FrictionIdentification")
+      .field("brake", &Identification::brake, "BrakeIdentification")
+      .finish();
+
+  m.def(
+      "identify_friction",
+      [](const SimConfig& c, const FrictionSweepOptions& o) {
+        throw_if_invalid(c.validate());
+        py::gil_scoped_release release;
+        return identify_friction(c, o);
+      },
+      py::arg("config") = prototype_sim_config(1), py::arg("options") = FrictionSweepOptions{},
+      "Speed sweep at constant loads on the simulated lift + tanh fit (GIL released).");
+  m.def(
+      "identify_brake",
+      [](const SimConfig& c, const BrakeSweepOptions& o) {
+        throw_if_invalid(c.validate());
+        py::gil_scoped_release release;
+        return identify_brake(c, o);
+      },
+      py::arg("config") = prototype_sim_config(1), py::arg("options") = BrakeSweepOptions{},
+      "Servo-angle sweep with the anchored strap + line fit (GIL released).");
+  m.def(
+      "prototype_identification",
+      []() {
+        py::gil_scoped_release release;
+        return prototype_identification();
+      },
+      "The prototype's identification with default options (computed once per process).");
+}
+
+const Identification& identification_or_default(const Identification* id) {
+  if (id == nullptr) {
+    py::gil_scoped_release release;
+    return prototype_identification();
+  }
+  return *id;
+}
+
+void bind_experiments(py::module_& m) {
+  StructBinder<AssistanceStats>(m, "AssistanceStats", "Force tracking during assistance.")
+      .field("samples", &AssistanceStats::samples, "Periods counted")
+      .field("mae", &AssistanceStats::mae, "Mean |F_meas - F_d| [N]")
+      .field("rms", &AssistanceStats::rms, "RMS error [N]")
+      .field("mae_true", &AssistanceStats::mae_true, "Mean |F_true - F_d| [N]")
+      .field("max_abs", &AssistanceStats::max_abs, "Largest error [N]")
+      .field("samples_fast", &AssistanceStats::samples_fast, "|v0| >= split")
+      .field("mae_fast", &AssistanceStats::mae_fast, "Standing/sitting MAE [N]")
+      .field("samples_slow", &AssistanceStats::samples_slow, "|v0| < split in the walk")
+      .field("mae_slow", &AssistanceStats::mae_slow, "Walking MAE [N]")
+      .field("samples_slow_all", &AssistanceStats::samples_slow_all, "Every |v0| < split")
+      .field("mae_slow_all", &AssistanceStats::mae_slow_all, "MAE over those [N]")
+      .field("force_desired", &AssistanceStats::force_desired, "Settled set-point [N]")
+      .finish();
+  StructBinder<FallStats>(m, "FallStats", "Fall arrest measured as in the paper.")
+      .field("detected", &FallStats::detected, "A fall was detected")
+      .field("fall_time", &FallStats::fall_time, "Legs gave way [s]")
+      .field("detect_time", &FallStats::detect_time, "[s]")
+      .field("detect_speed", &FallStats::detect_speed, "|v0| at detection [m/s]")
+      .field("detect_height", &FallStats::detect_height, "[m]")
+      .field("distance", &FallStats::distance, "Stopping distance x [m]")
+      .field("mean_decel", &FallStats::mean_decel, "v^2 / (2 x) [m/s^2]")
+      .field("mean_force", &FallStats::mean_force, "m (g + a) [N]")
+      .field("peak_decel", &FallStats::peak_decel, "[m/s^2]")
+      .field("peak_force", &FallStats::peak_force, "[N]")
+      .field("stop_time", &FallStats::stop_time, "[s]")
+      .field("contact", &FallStats::contact, "Body reached the contact")
+      .field("recovered", &FallStats::recovered, "Recovery ended in Transfer")
+      .field("recovery_error", &FallStats::recovery_error, "[m]")
+      .field("recovery_time", &FallStats::recovery_time, "[s]")
+      .finish();
+  StructBinder<TrialResult>(m, "TrialResult", "Summary of one scenario run.")
+      .field("scenario", &TrialResult::scenario, "Scenario name")
+      .field("mass", &TrialResult::mass, "[kg]")
+      .field("algorithm", &TrialResult::algorithm, "ForceAlgorithm")
+      .field("duration", &TrialResult::duration, "[s]")
+      .field("wall_time", &TrialResult::wall_time, "Computing time [s]")
+      .field("mode_time", &TrialResult::mode_time, "Time in each Mode [s] (list by Mode value)")
+      .field("assistance", &TrialResult::assistance, "AssistanceStats")
+      .field("fall", &TrialResult::fall, "FallStats")
+      .field("refusals", &TrialResult::refusals, "Refused requests")
+      .field("last_refusal", &TrialResult::last_refusal, "Message of the last one")
+      .field("fault", &TrialResult::fault, "Passed through Fault")
+      .field("fault_message", &TrialResult::fault_message, "Why")
+      .finish();
+  StructBinder<Participant>(m, "Participant", "A simulated participant.")
+      .field("mass", &Participant::mass, "[kg]")
+      .field("seed", &Participant::seed, "Noise seed")
+      .field("sts_duration", &Participant::sts_duration, "Sit-to-stand time [s]")
+      .field("sit_duration", &Participant::sit_duration, "Stand-to-sit time [s]")
+      .field("walk_speed", &Participant::walk_speed, "[m/s]")
+      .field("amplitude", &Participant::amplitude, "CoM oscillation [m]")
+      .finish();
+  StructBinder<FidelityRow>(m, "FidelityRow", "One controller of the fidelity table.")
+      .field("algorithm", &FidelityRow::algorithm, "ForceAlgorithm")
+      .field("fast", &FidelityRow::fast, "Standing/sitting MAE [N]")
+      .field("slow", &FidelityRow::slow, "Walking MAE [N]")
+      .field("fast_sd", &FidelityRow::fast_sd, "[N]")
+      .field("slow_sd", &FidelityRow::slow_sd, "[N]")
+      .field("paper_fast", &FidelityRow::paper_fast, "Paper [N] (NaN: none)")
+      .field("paper_slow", &FidelityRow::paper_slow, "Paper [N]")
+      .list_field("runs", &FidelityRow::runs, "list of TrialResult")
+      .finish();
+  StructBinder<FallRow>(m, "FallRow", "One row of the fall table.")
+      .field("mass", &FallRow::mass, "[kg]")
+      .field("test", &FallRow::test, "'max force', '2 m/s^2', '1 m/s^2'")
+      .field("a_d", &FallRow::a_d, "[m/s^2] (0: max force)")
+      .field("theory_a", &FallRow::theory_a, "[m/s^2]")
+      .field("theory_x", &FallRow::theory_x, "[m]")
+      .field("theory_F", &FallRow::theory_F, "[N]")
+      .field("a", &FallRow::a, "Measured [m/s^2]")
+      .field("x", &FallRow::x, "Measured [m]")
+      .field("F", &FallRow::F, "m (g + a) [N]")
+      .field("paper_a", &FallRow::paper_a, "[m/s^2]")
+      .field("paper_x", &FallRow::paper_x, "[m]")
+      .field("paper_F", &FallRow::paper_F, "[N]")
+      .field("stats", &FallRow::stats, "FallStats")
+      .finish();
+
+  m.def(
+      "lift_config_for",
+      [](const Scenario& s, const Identification* id) {
+        const Identification& ident = identification_or_default(id);
+        return lift_config_for(s, ident);
+      },
+      py::arg("scenario"), py::arg("identification") = nullptr,
+      "LiftConfig for a scenario with the identified compensator and brake calibration.");
+  m.def(
+      "run_trial",
+      [](const Scenario& s, const Identification* id, double split_speed, const std::string& csv) {
+        throw_if_invalid(s.validate());
+        const Identification& ident = identification_or_default(id);
+        TrialOptions o;
+        o.split_speed = split_speed;
+        o.csv_path = csv;
+        py::gil_scoped_release release;
+        return run_trial(s, ident, o);
+      },
+      py::arg("scenario"), py::arg("identification") = nullptr, py::arg("split_speed") = 0.3,
+      py::arg("csv_path") = "",
+      "Runs a scenario with the identified controller (as the CLI's `trial`), GIL released.\n\n"
+      "Returns\n-------\nTrialResult\n    Per-phase summary; the log goes to csv_path if given.");
+  m.def("make_participants", &make_participants, py::arg("n"), py::arg("seed") = 2024,
+        "n participants, masses spread over 45-100 kg.");
+  m.def("participant_course", &participant_course, py::arg("course"), py::arg("participant"),
+        "The get-up-and-go course for a participant.");
+  m.def(
+      "run_fidelity",
+      [](const Identification* id, int participants, double unloading, double walk_distance,
+         const std::vector<ForceAlgorithm>& algorithms, const std::string& csv_dir) {
+        if (participants < 1 || participants > 1000) {
+          throw py::value_error("participants = " + std::to_string(participants) +
+                                " is outside the valid range [1, 1000]");
+        }
+        const Identification& ident = identification_or_default(id);
+        FidelityOptions o;
+        o.participants = participants;
+        o.unloading = unloading;
+        o.walk_distance = walk_distance;
+        if (!algorithms.empty()) o.algorithms = algorithms;
+        o.csv_dir = csv_dir;
+        py::gil_scoped_release release;
+        return run_fidelity(ident, o);
+      },
+      py::arg("identification") = nullptr, py::arg("participants") = 8,
+      py::arg("unloading") = 200.0, py::arg("walk_distance") = 4.0,
+      py::arg("algorithms") = std::vector<ForceAlgorithm>{}, py::arg("csv_dir") = "",
+      "The force-fidelity table (paper Table Force_algo_results), GIL released.\n\n"
+      "Returns\n-------\nlist of FidelityRow\n    MAE [N] standing/sitting (|v0| >= 0.3 m/s) and "
+      "walking, with the paper's values.");
+  m.def(
+      "run_fall_table",
+      [](const Identification* id, const std::vector<double>& masses, const std::string& csv_dir) {
+        const Identification& ident = identification_or_default(id);
+        FallOptions o;
+        if (!masses.empty()) o.masses = masses;
+        o.csv_dir = csv_dir;
+        py::gil_scoped_release release;
+        return run_fall_table(ident, o);
+      },
+      py::arg("identification") = nullptr, py::arg("masses") = std::vector<double>{},
+      py::arg("csv_dir") = "",
+      "The fall table (paper Table fall): each mass at max force, 2 and 1 m/s^2, GIL released.");
+}
+
+}  // namespace
+
+void bind_sim(py::module_& m) {
+  bind_config(m);
+  bind_actuator_sim(m);
+  bind_scenarios(m);
+  bind_runner(m);
+  bind_identification(m);
+  bind_experiments(m);
+}
+
+}  // namespace dualmotor::py_bindings

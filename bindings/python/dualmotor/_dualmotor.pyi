@@ -4395,6 +4395,20 @@ class LineFrictionConfig:
         """
     def __repr__(self) -> str: ...
     @property
+    def elastic_damping(self) -> float:
+        """
+        Damping of the pre-sliding deflection [N m s/rad]
+        """
+    @elastic_damping.setter
+    def elastic_damping(self, value: float) -> None: ...
+    @property
+    def elastic_fraction(self) -> float:
+        """
+        Elasto-plastic breakaway deflection / Coulomb deflection [-], 0 = classic LuGre
+        """
+    @elastic_fraction.setter
+    def elastic_fraction(self, value: float) -> None: ...
+    @property
     def enabled(self) -> bool:
         """
         False: frictionless line
@@ -4413,6 +4427,13 @@ class LineFrictionConfig:
         """
     @lugre.setter
     def lugre(self, value: LuGreConfig) -> None: ...
+    @property
+    def mu_load_static(self) -> float:
+        """
+        Static dry torque per newton of load [N m/N], 0 = mu_load
+        """
+    @mu_load_static.setter
+    def mu_load_static(self, value: float) -> None: ...
     def to_dict(self) -> dict:
         """
         The fields as a (nested) dict of plain Python values.

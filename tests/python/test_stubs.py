@@ -50,3 +50,13 @@ def test_package_reexports_the_extension():
         if not n.startswith("_"):
             assert getattr(dualmotor, n) is getattr(_dualmotor, n)
     assert dualmotor.__version__ == (Path(__file__).resolve().parents[2] / "VERSION").read_text().strip()
+
+
+def test_stub_is_up_to_date_with_the_built_module():
+    import importlib.util
+
+    script = Path(__file__).resolve().parents[2] / "scripts" / "gen_stubs.py"
+    spec = importlib.util.spec_from_file_location("gen_stubs", script)
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    assert gen.generate(_dualmotor) == STUB.read_text(), "run scripts/gen_stubs.py"

@@ -25,6 +25,7 @@ cmake --build --preset release -j "$(nproc)" --target $build_targets
 pin=()
 if [ -n "$CPU" ] && command -v taskset >/dev/null; then pin=(taskset -c "$CPU"); fi
 uptime | sed 's/^/bench: load before: /' >&2
+echo "load average before the runs: $(cut -d' ' -f1-3 /proc/loadavg)" >"$out/load.txt"
 for name in $targets; do
   echo "== $name" >&2
   "${pin[@]}" "build/release/bench/$name" --benchmark_out="$out/$name.json" \
@@ -56,6 +57,7 @@ if [ -z "${DUALMOTOR_BENCH_NO_PYTHON:-}" ]; then
     --out "$out/python.json" --repeat "${DUALMOTOR_BENCH_PY_REPEAT:-3}"
 fi
 uptime | sed 's/^/bench: load after: /' >&2
+echo "load average after the runs: $(cut -d' ' -f1-3 /proc/loadavg)" >>"$out/load.txt"
 
 "$PY" scripts/perf_report.py --json "$out" --build build/release --out docs/performance.md
 echo "bench: JSON in $out, report in docs/performance.md" >&2

@@ -89,7 +89,8 @@ def machine(build):
     flags = (cache.get("CMAKE_CXX_FLAGS", "") + " " +
              cache.get(f"CMAKE_CXX_FLAGS_{bt.upper()}", "")).strip()
     return {
-        "cpu": info.get("Model name", "?"),
+        "cpu": info.get("Model name", "?") + f" (family {info.get('CPU family', '?')}, model "
+               f"{info.get('Model', '?')}, stepping {info.get('Stepping', '?')})",
         "cores": info.get("CPU(s)", "?"),
         "threads_per_core": info.get("Thread(s) per core", "?"),
         "hypervisor": info.get("Hypervisor vendor", "none"),
@@ -189,6 +190,13 @@ def main(argv=None):
           f"{ctx.get('num_cpus', '?')} CPUs |")
         w(f"| date | {ctx.get('date', '?')} |")
         w(f"| load average at start | {', '.join(f'{x:.2f}' for x in la)} |")
+    lt = os.path.join(a.json, "load.txt")
+    if os.path.exists(lt):
+        for line in open(lt):
+            line = line.strip()
+            if line:
+                k, _, v = line.partition(":")
+                w(f"| {k.strip()} | {v.strip()} |")
     w(f"| compiler | {mach['compiler']} |")
     w(f"| build | {mach['build_type']}, flags `{mach['flags']}` (no -march: generic x86-64) |")
     w(f"| repetitions | {reps if reps else 1} per benchmark, pinned with taskset to one core |")
@@ -238,6 +246,21 @@ def main(argv=None):
     w("")
 
     # ---- latency ----
+    worst = {}
+    for sc in ("double", "float"):
+        best = None
+        for c in cases:
+            agg = runs.get(f"BM_LiftStep<{sc}>/{c}")
+            if agg:
+                v = ns(pick(agg))
+                if best is None or v > best[0]:
+                    best = (v, c)
+        if best:
+            worst[sc] = best
+    if worst:
+        w("Slowest mode: " + "; ".join(f"{sc} {fmt(v)} ns ({c.replace('_', ' ')})"
+                                       for sc, (v, c) in worst.items()) + ".")
+        w("")
     w("## Latency distribution of the full step")
     w("")
     w("Every step of the 60 s complete trial (all modes, 59 987 steps) timed individually, 10 "
@@ -315,8 +338,10 @@ def main(argv=None):
         if agg:
             e = pick(agg)
             rtf[s] = e["real_time_factor"]
-            w(f"| 60 s complete trial, {s} [ms] | {fmt(ns(e, 'real_time') / 1e6)} "
-              f"(real-time factor **{fmt(e['real_time_factor'], 0)}×**) | "
+            cpu_ms = ns(e, "cpu_time") / 1e6
+            w(f"| 60 s complete trial, {s} [ms] | {fmt(ns(e, 'real_time') / 1e6)} wall-clock "
+              f"(real-time factor **{fmt(e['real_time_factor'], 0)}×**); CPU time "
+              f"{fmt(cpu_ms)} ms ({fmt(60e3 / cpu_ms, 0)}×) | "
               f"{fmt(e.get('allocs_per_iter', 0), 0)} |")
     w("")
 
@@ -435,9 +460,11 @@ def main(argv=None):
     dd = runs.get("BM_LiftStepLatency<double>/iterations:10")
     if dd:
         e = pick(dd)
-        w(f"| full step, double, median well under 100 ns | {fmt(e['median_ns'])} ns (all "
-          f"modes); slowest mode in the per-mode table | "
-          f"{'yes' if e['median_ns'] < 100 else 'no'} |")
+        sl = worst.get("double")
+        slow = f"; slowest mode {fmt(sl[0])} ns ({sl[1].replace('_', ' ')})" if sl else ""
+        ok = e["median_ns"] < 100 and (not sl or sl[0] < 100)
+        w(f"| full step, double, median well under 100 ns | {fmt(e['median_ns'])} ns over all "
+          f"modes{slow} | {'yes' if ok else 'no'} |")
         w(f"| p99.9 < 1 µs | {fmt(e['p99_9_ns'])} ns | {'yes' if e['p99_9_ns'] < 1000 else 'no'} |")
     allocs = [pick(v).get("allocs_per_iter", 0) for v in runs.values() if pick(v)]
     w(f"| zero allocations per step | max over all benchmarks: {fmt(max(allocs), 3)} | "

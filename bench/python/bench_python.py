@@ -9,8 +9,10 @@
 3. ``binding_loop``: the whole scenario stepped from Python through the bindings
    (SimulatedActuator.read/write/advance + LiftController.step per period);
 4. ``binding_run``: the whole scenario through the bindings in one call, ScenarioRunner.run()
-   (the loop runs in C++, GIL released): the C++ speed seen from Python;
-5. ``python_run``: the whole scenario in the pure-Python reference (controller + simulator).
+   (the loop runs in C++, GIL released): the C++ speed seen from Python (the runner, with
+   its recorder, is built outside the timed region, as in the C++ benchmark);
+5. ``python_run``: the whole scenario in the pure-Python reference (controller + simulator;
+   built outside the timed region too). The binding loop (3) includes its set-up (a few ms).
 
 Ratios are computed between these figures of the same run. Each figure is the best (minimum)
 of ``--repeat`` repetitions (the least disturbed by other load on the machine), with the median
@@ -184,11 +186,14 @@ def binding_loop(s, sim, lift, record=False):
 
 # ---- the benchmark --------------------------------------------------------------------------
 def _best(fn, repeat):
+    """Best and median time of `repeat` calls; a function that returns a number has timed
+    itself (to keep its set-up out of the measurement)."""
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
+        r = fn()
+        t1 = time.perf_counter()
+        times.append(r if isinstance(r, float) else t1 - t0)
     return min(times), statistics.median(times)
 
 
@@ -234,8 +239,10 @@ def main(argv=None):
             step(ms[k], req, val, jog, dt)
 
     def binding_run():
-        r = dm.ScenarioRunner(s, dm.prototype_sim_config(s.sim.seed), lift)
+        r = dm.ScenarioRunner(s, dm.prototype_sim_config(s.sim.seed), lift)  # not timed
+        t0 = time.perf_counter()
         r.run()
+        return time.perf_counter() - t0
 
     def binding_loop_run():
         binding_loop(s, sim, lift)
@@ -248,8 +255,10 @@ def main(argv=None):
 
     def python_run():
         r = dmref.ScenarioRunner(scenario_events(sp), sp.sim.duration, sp.sim.control_rate, sdp,
-                                 knotsp, ld)
+                                 knotsp, ld)  # not timed (includes the power-up wait)
+        t0 = time.perf_counter()
         r.run()
+        return time.perf_counter() - t0
 
     res = {}
     for name, fn, steps in (("binding_step", binding_steps, n), ("python_step", python_steps, n),

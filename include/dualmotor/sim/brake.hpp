@@ -110,8 +110,7 @@ class BrakeServo {
     // prefix of the sequence, so the newest one due is found by walking forward from the one
     // found last time (O(1) per step). Otherwise (out-of-order input, none found yet, or that
     // one overwritten) scan every slot from the newest.
-    const bool incremental =
-        ordered_ && due >= last_due_ && have_found_ && found_ + count_ >= seq_;
+    const bool incremental = ordered_ && due >= last_due_ && have_found_ && found_ + count_ >= seq_;
     last_due_ = due;
     if (incremental) {
       std::size_t q = found_;

@@ -55,7 +55,8 @@ class CMakeBuild(build_ext):
             target = Path(self.get_ext_fullpath(ext.name)).resolve()
             target.parent.mkdir(parents=True, exist_ok=True)
             for f in built.iterdir():
-                if f.name.startswith("_dualmotor"):
+                # The extension only (the stubs _dualmotor.pyi come as package data).
+                if f.name.startswith("_dualmotor") and f.suffix in (".so", ".pyd"):
                     shutil.copy2(f, target)
 
 

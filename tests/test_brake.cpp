@@ -63,7 +63,7 @@ TEMPLATE_TEST_CASE("angle_for inverts torque_at on the fit's range and reports s
     CHECK(double(c.torque_at(out[k].angle)) ==
           Approx(double(taus[k])).epsilon(std::is_same_v<S, float> ? 1e-5 : 1e-12).margin(1e-6));
     // Independent form of the same line: angle = contact + tau (max - contact) / tau_max.
-    const double expected = 1.0472 + double(taus[k]) * (2.618 - 1.0472) / tau_max;
+    const double expected = 0.6 + double(taus[k]) * (2.4 - 0.6) / tau_max;
     CHECK(double(out[k].angle) == Approx(expected).epsilon(1e-5));
   }
   const auto hi = c.angle_for(S(1.2 * tau_max));
@@ -195,7 +195,7 @@ TEMPLATE_TEST_CASE("servo tracker: travel time = angle / slew rate", "[brake][se
     }
     CHECK(g.count() == 0);
   }
-  const double expected = (2.618 - 0.7854) / 8.055 / dt;  // 227.5 periods
+  const double expected = (2.4 - 0.3) / 8.055 / dt;  // 260.7 periods
   CHECK(steps == static_cast<int>(std::ceil(expected)));
   CHECK(st.angle() == c.angle_max);
   st.step(std::numeric_limits<S>::quiet_NaN(), S(dt));

@@ -64,14 +64,16 @@ struct BrakeAngle {
 /// times this. @see paper §III.B (linear fit of the servo angle vs. brake force)
 template <typename S = double>
 struct BrakeCalibration {
-  S k = S(1.846);               ///< slope of the fit [N m/rad]
-  S angle_open = S(0.7854);     ///< fully open: pads clear of the disk, 45 deg [rad]
-  S angle_contact = S(1.0472);  ///< pads touch the disk, zero torque, 60 deg [rad]
-  S angle_max = S(2.618);       ///< fully closed, 150 deg [rad]
+  S k = S(3.333);              ///< slope of the fit [N m/rad]
+  S angle_open = S(0.3);       ///< fully open: pads clear of the disk, ~17 deg [rad]
+  S angle_contact = S(0.6);    ///< pads touch the disk, zero torque, ~34 deg [rad]
+  S angle_max = S(2.4);        ///< fully closed, ~138 deg [rad]
   ServoParams<S> servo{};       ///< the servo that drives the caliper
 
-  /// Defaults for an actuator: the angles above, `k` chosen so that angle_max gives exactly
-  /// `brake.max_torque` (the prototype's 6.0 N m, i.e. 2700 N at the strap).
+  /// Defaults for an actuator: the angles above (the prototype's caliper geometry, the same
+  /// nominal angles as the simulated brake), `k` chosen so that angle_max gives exactly
+  /// `brake.max_torque` (the prototype's 6.0 N m, i.e. 2700 N at the strap). An identified
+  /// calibration (docs/identification.md) replaces these on a real or simulated lift.
   static BrakeCalibration for_brake(const BrakeParams<S>& brake) noexcept {
     BrakeCalibration c;
     c.k = brake.max_torque / (c.angle_max - c.angle_contact);

@@ -22,8 +22,8 @@ template <typename S>
 constexpr double kTol = std::is_same_v<S, float> ? 2e-5 : 1e-12;
 }
 
-TEMPLATE_TEST_CASE("prototype calibration: angle_max gives brake.max_torque", "[brake]",
-                   float, double) {
+TEMPLATE_TEST_CASE("prototype calibration: angle_max gives brake.max_torque", "[brake]", float,
+                   double) {
   using S = TestType;
   const auto p = dualmotor::prototype_params<S>();
   const auto c = BrakeCalibration<S>::for_brake(p.brake);

@@ -64,11 +64,11 @@ struct BrakeAngle {
 /// times this. @see paper §III.B (linear fit of the servo angle vs. brake force)
 template <typename S = double>
 struct BrakeCalibration {
-  S k = S(3.333);              ///< slope of the fit [N m/rad]
-  S angle_open = S(0.3);       ///< fully open: pads clear of the disk, ~17 deg [rad]
-  S angle_contact = S(0.6);    ///< pads touch the disk, zero torque, ~34 deg [rad]
-  S angle_max = S(2.4);        ///< fully closed, ~138 deg [rad]
-  ServoParams<S> servo{};       ///< the servo that drives the caliper
+  S k = S(3.333);            ///< slope of the fit [N m/rad]
+  S angle_open = S(0.3);     ///< fully open: pads clear of the disk, ~17 deg [rad]
+  S angle_contact = S(0.6);  ///< pads touch the disk, zero torque, ~34 deg [rad]
+  S angle_max = S(2.4);      ///< fully closed, ~138 deg [rad]
+  ServoParams<S> servo{};    ///< the servo that drives the caliper
 
   /// Defaults for an actuator: the angles above (the prototype's caliper geometry, the same
   /// nominal angles as the simulated brake), `k` chosen so that angle_max gives exactly

@@ -154,9 +154,11 @@ def main(argv=None):
 
     runs = {}
     ctx = None
+    suite_load = {}
     for p in sorted(glob.glob(os.path.join(a.json, "bench_*.json"))):
         d = load(p)
         ctx = ctx or d.get("context", {})
+        suite_load[os.path.basename(p)[:-5]] = d.get("context", {}).get("load_avg", [])
         runs.update(aggregates(d))
     if not runs:
         sys.exit(f"perf_report: no bench_*.json in {a.json} (run scripts/bench.sh)")
@@ -190,6 +192,10 @@ def main(argv=None):
           f"{ctx.get('num_cpus', '?')} CPUs |")
         w(f"| date | {ctx.get('date', '?')} |")
         w(f"| load average at start | {', '.join(f'{x:.2f}' for x in la)} |")
+        w("| load average (1 min) at the start of each suite | " +
+          ", ".join(f"{k} {v[0]:.2f}" for k, v in suite_load.items() if v) +
+          " (the benchmarks themselves load one core: ~1.0 means the machine was otherwise "
+          "idle; above that, other people's jobs were running on the second core) |")
     lt = os.path.join(a.json, "load.txt")
     if os.path.exists(lt):
         for line in open(lt):

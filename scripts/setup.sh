@@ -9,7 +9,7 @@ PACKAGES=(
   libeigen3-dev catch2 libbenchmark-dev libcli11-dev nlohmann-json3-dev
   python3-dev python3-venv python3-pip python3-setuptools python3-wheel
   python3-pybind11 pybind11-dev python3-numpy python3-pytest python3-matplotlib
-  doxygen graphviz clang-format clang-tidy
+  doxygen graphviz clang-format clang-tidy valgrind
 )
 
 missing=()

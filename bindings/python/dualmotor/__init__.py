@@ -16,4 +16,14 @@ Quick start::
 """
 from ._dualmotor import *  # noqa: F401,F403
 from ._dualmotor import __version__  # noqa: F401
-from . import logs, plotting, reports  # noqa: F401
+from . import logs, reports  # noqa: F401
+
+
+def __getattr__(name):
+    # dualmotor.plotting is imported on first use: matplotlib stays optional, and
+    # `python -m dualmotor.plotting` does not find the module already imported.
+    if name == "plotting":
+        import importlib
+
+        return importlib.import_module(".plotting", __name__)
+    raise AttributeError(f"module 'dualmotor' has no attribute {name!r}")

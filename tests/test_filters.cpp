@@ -18,19 +18,12 @@ using dualmotor::HighPass1;
 using dualmotor::LowPass1;
 using dualmotor::LowPass2;
 using dualmotor::test::AllocationGuard;
+using dualmotor::test::counted;
 using dualmotor::test::Rng;
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-template <typename F>
-auto counted(std::size_t& allocs, F&& f) {
-  AllocationGuard g;
-  auto r = f();
-  allocs += g.count();
-  return r;
-}
 
 template <typename S>
 constexpr double kAbs = std::is_same_v<S, float> ? 2e-6 : 1e-13;

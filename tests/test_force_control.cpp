@@ -28,19 +28,12 @@ using dualmotor::ForceControlOutput;
 using dualmotor::Kinematics;
 using dualmotor::TanhFriction;
 using dualmotor::test::AllocationGuard;
+using dualmotor::test::counted;
 using dualmotor::test::Rng;
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-template <typename F>
-auto counted(std::size_t& allocs, F&& f) {
-  AllocationGuard g;
-  auto r = f();
-  allocs += g.count();
-  return r;
-}
 
 const ForceAlgorithm kAllAlgorithms[] = {
     ForceAlgorithm::kOpenLoop, ForceAlgorithm::kFrictionComp, ForceAlgorithm::kFrictionCompOffset,

@@ -21,19 +21,13 @@ using dualmotor::LuGreConfig;
 using dualmotor::Stribeck;
 using dualmotor::TanhFriction;
 using dualmotor::test::AllocationGuard;
+using dualmotor::test::counted;
 using dualmotor::test::Rng;
 
 namespace {
 
 // Calls f() and adds the heap allocations it made to `allocs` (Catch2's own macros allocate,
 // so the guard wraps the call under test only).
-template <typename F>
-auto counted(std::size_t& allocs, F&& f) {
-  AllocationGuard g;
-  auto r = f();
-  allocs += g.count();
-  return r;
-}
 
 constexpr double kPi = 3.14159265358979323846;
 

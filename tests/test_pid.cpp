@@ -20,17 +20,10 @@ using dualmotor::Pid;
 using dualmotor::PidConfig;
 using dualmotor::PidOutput;
 using dualmotor::test::AllocationGuard;
+using dualmotor::test::counted;
 using dualmotor::test::Rng;
 
 namespace {
-
-template <typename F>
-auto counted(std::size_t& allocs, F&& f) {
-  AllocationGuard g;
-  auto r = f();
-  allocs += g.count();
-  return r;
-}
 
 // First-order plant tau y' = -y + K u, exact for u held over dt.
 struct Plant {

@@ -21,4 +21,13 @@ class AllocationGuard {
   std::size_t start_;
 };
 
+/// Runs `f()`, adds the allocations it made to `allocs`, and returns its result.
+template <typename F>
+auto counted(std::size_t& allocs, F&& f) {
+  AllocationGuard g;
+  auto r = f();
+  allocs += g.count();
+  return r;
+}
+
 }  // namespace dualmotor::test

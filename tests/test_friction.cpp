@@ -26,9 +26,6 @@ using dualmotor::test::Rng;
 
 namespace {
 
-// Calls f() and adds the heap allocations it made to `allocs` (Catch2's own macros allocate,
-// so the guard wraps the call under test only).
-
 constexpr double kPi = 3.14159265358979323846;
 
 // Random valid parameters for each static model (decades of magnitude).

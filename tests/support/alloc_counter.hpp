@@ -21,7 +21,8 @@ class AllocationGuard {
   std::size_t start_;
 };
 
-/// Runs `f()`, adds the allocations it made to `allocs`, and returns its result.
+/// Runs `f()`, adds the allocations it made to `allocs`, and returns its result (Catch2's own
+/// macros allocate, so the guard wraps only the call under test).
 template <typename F>
 auto counted(std::size_t& allocs, F&& f) {
   AllocationGuard g;

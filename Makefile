@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 # Entry points. `make demo` and `make test` do all the set-up on a fresh Debian 12 machine.
 .PHONY: all setup configure build test demo docs bench stress asan format format-check tidy \
-        install-check noexcept clean
+        install-check noexcept clean firmware
 
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 PY := /usr/bin/python3
@@ -64,3 +64,7 @@ clean:
 .PHONY: results
 results: build
 	@bash scripts/results.sh $(DEV)
+
+## Cortex-M4F firmware images (arm-none-eabi; installs the toolchain and QEMU when missing).
+firmware:
+	@bash scripts/firmware.sh

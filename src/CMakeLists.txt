@@ -25,6 +25,12 @@ target_link_libraries(dualmotor_sim PUBLIC dualmotor::dualmotor
                       PRIVATE nlohmann_json::nlohmann_json dualmotor_dev_flags)
 set_target_properties(dualmotor_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# Device adapters, transports and the Linux platform layer (dualmotor_hw), and the virtual
+# prototype (simulated devices over pseudo-terminals).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hw/CMakeLists.txt)
+  add_subdirectory(hw)
+endif()
+
 if(NOT DUALMOTOR_BUILD_CLI)
   return()
 endif()

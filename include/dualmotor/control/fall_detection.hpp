@@ -56,12 +56,14 @@ struct PredictiveFallDetectorConfig {
   S force_accel = S(1.0);       ///< and accelerating downward at least this [m/s^2]
   S force_speed = S(0.15);      ///< and moving down at least this fast [m/s]
   S force_max_age = S(0.15);    ///< a load-cell sample older than this is ignored [s]
+  S force_window = S(0.5);      ///< the signature lasts this long after the last fast-rising
+                                ///< sample while the force stays above force_fraction [s]
   S hysteresis = S(0.05);       ///< hold band on the speed thresholds: samples within it hold
                                 ///< the debounce count [m/s]
   int min_periods = 2;          ///< consecutive counting periods needed [-]
   S debounce_time = S(0.008);   ///< and at least this much counted time [s]
   S accel_cutoff = S(10);       ///< cutoff of the acceleration's low-pass [Hz]
-  S onset_accel = S(1.5);       ///< downward acceleration that marks the onset [m/s^2]
+  S onset_accel = S(0.5);       ///< downward acceleration that marks the onset [m/s^2]
   S g = kGravity<S>;            ///< gravity [m/s^2]
 
   /// The paper's detector: the speed rule alone at 0.90 m/s.
@@ -84,6 +86,7 @@ struct PredictiveFallDetectorConfig {
     v.non_negative(section, "force_accel", force_accel);
     v.non_negative(section, "force_speed", force_speed);
     v.range(section, "force_max_age", force_max_age, 0.0, 10.0, true, false);
+    v.range(section, "force_window", force_window, 0.0, 10.0);
     const double vmin = static_cast<double>(v_low < force_speed ? v_low : force_speed);
     v.range(section, "hysteresis", hysteresis, 0.0, vmin, false, true,
             "must be below v_low and force_speed");
@@ -136,11 +139,12 @@ struct FallDetectionResult {
 /// the rule fires at min_periods periods and debounce_time counted):
 /// - Speed: `v0 <= -v_detect` (paper §V.B).
 /// - Predictive: `v0 <= -v_low` and `vp <= -v_predicted`.
-/// - StrapForce: on each new, fresh (age <= force_max_age) load-cell sample, the signature is
-///   set when `F >= force_fraction m g` and `dF/dt >= force_rate m g` (rate between the two
-///   latest samples, from their ages); it lasts until the next sample or until the sample is too
-///   old. The rule counts periods with the signature set, `a <= -force_accel` and
-///   `v0 <= -force_speed`.
+/// - StrapForce: a new, fresh (age <= force_max_age) load-cell sample with
+///   `F >= force_fraction m g` and `dF/dt >= force_rate m g` (rate between the two latest
+///   samples, from their stamps) sets the signature; it lasts while the following samples stay
+///   at or above `force_fraction m g`, for at most force_window after the last fast-rising
+///   sample, and ends when the sample gets older than force_max_age. The rule counts periods
+///   with the signature set, `a <= -force_accel` and `v0 <= -force_speed`.
 /// Onset: while `a > -onset_accel` the onset candidate follows (x0, age 0); once the downward
 /// acceleration exceeds it, the candidate freezes and ages. At detection the onset is the
 /// candidate moved back by the filter's time constant (conservative for the budget).
@@ -168,6 +172,8 @@ class PredictiveFallDetector {
     sample_force_ = S(0);
     sample_age_ = S(0);
     signature_ = false;
+    rose_ = false;
+    since_rise_ = S(0);
     cand_x_ = S(0);
     cand_v_ = S(0);
     cand_age_ = S(0);
@@ -272,23 +278,31 @@ class PredictiveFallDetector {
   }
   void update_force(const FallDetectionInput<S>& in, S h) noexcept {
     if (have_sample_) sample_age_ += h;
+    if (rose_) since_rise_ += h;
     const S weight = in.mass * cfg_.g;
     if (in.strap_force_new && is_finite(in.strap_force) && is_finite(in.strap_force_age) &&
         in.strap_force_age >= S(0)) {
-      bool sig = false;
+      bool rising = false;
+      bool high = false;
       if (have_sample_ && is_finite(weight) && weight > S(0) &&
           in.strap_force_age <= cfg_.force_max_age) {
+        high = in.strap_force >= cfg_.force_fraction * weight;
         const S span = sample_age_ - in.strap_force_age;
         if (span > S(0)) {
           const S rate = (in.strap_force - sample_force_) / span;
-          sig = in.strap_force >= cfg_.force_fraction * weight && rate >= cfg_.force_rate * weight;
+          rising = high && rate >= cfg_.force_rate * weight;
         }
       }
-      signature_ = sig;
+      if (rising) {
+        since_rise_ = in.strap_force_age;
+        rose_ = true;
+      }
+      signature_ = high && rose_ && since_rise_ <= cfg_.force_window;
       have_sample_ = true;
       sample_force_ = in.strap_force;
       sample_age_ = in.strap_force_age;
-    } else if (have_sample_ && sample_age_ > cfg_.force_max_age) {
+    } else if ((have_sample_ && sample_age_ > cfg_.force_max_age) ||
+               (rose_ && since_rise_ > cfg_.force_window)) {
       signature_ = false;
     }
   }
@@ -306,6 +320,8 @@ class PredictiveFallDetector {
   S sample_force_ = S(0);
   S sample_age_ = S(0);
   bool signature_ = false;
+  bool rose_ = false;
+  S since_rise_ = S(0);
   S cand_x_ = S(0);
   S cand_v_ = S(0);
   S cand_age_ = S(0);

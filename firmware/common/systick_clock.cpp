@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: MIT
+#include "systick_clock.hpp"
+
+#include "cortex_m.hpp"
+
+namespace dualmotor::fw {
+
+void SysTickClock::start(std::uint32_t core_hz) noexcept {
+  ticks_per_us_ = core_hz / 1000000u;
+  if (ticks_per_us_ == 0u) ticks_per_us_ = 1u;
+  reload_ = ticks_per_us_ * 1000u - 1u;
+  cm4::reg(cm4::kSysTickCsr) = 0u;
+  cm4::reg(cm4::kSysTickRvr) = reload_;
+  cm4::reg(cm4::kSysTickCvr) = 0u;
+  ms_ = 0u;
+  // SysTick at the lowest priority: the UART interrupts may preempt it.
+  cm4::reg(cm4::kScbShpr3) = (cm4::reg(cm4::kScbShpr3) & 0x00FFFFFFu) | (0xF0u << 24);
+  cm4::reg(cm4::kSysTickCsr) = cm4::kCsrEnable | cm4::kCsrTickInt | cm4::kCsrClkSource;
+  ext_ = TickExtender(raw_us(), 0);
+}
+
+std::uint32_t SysTickClock::counts() noexcept {
+  std::uint32_t m = 0;
+  std::uint32_t v = 0;
+  do {  // a SysTick interrupt between the reads changes ms_: read again
+    m = ms_;
+    v = cm4::reg(cm4::kSysTickCvr);
+  } while (m != ms_);
+  return m * (reload_ + 1u) + (reload_ - v);
+}
+
+std::uint32_t SysTickClock::raw_us() noexcept {
+  std::uint32_t m = 0;
+  std::uint32_t v = 0;
+  do {
+    m = ms_;
+    v = cm4::reg(cm4::kSysTickCvr);
+  } while (m != ms_);
+  return m * 1000u + (reload_ - v) / ticks_per_us_;
+}
+
+bool SysTickClock::sleep_until(Tick deadline) noexcept {
+  while (now() < deadline) {
+    // Spin: wfi would wait up to 1 ms past the deadline.
+  }
+  return true;
+}
+
+}  // namespace dualmotor::fw

@@ -28,8 +28,9 @@ struct RealtimeReport {
 RealtimeReport try_realtime(int priority, bool lock_memory) noexcept;
 
 /// Jitter statistics over a fixed histogram of `Bins` bins of `bin_width` [us] each, plus an
-/// overflow bin; exact min and max. Quantiles are the upper edge of the bin holding them
-/// (resolution = bin_width). @rt_safe add()
+/// overflow bin; exact min and max. A quantile is the largest value the bin holding it can
+/// contain, `(i + 1) * bin_width - 1` (exact for bin_width 1, conservative otherwise), capped
+/// at max(). add() is real-time safe.
 template <std::size_t Bins = 2000>
 class JitterStats {
  public:
@@ -61,7 +62,7 @@ class JitterStats {
   Tick min() const noexcept { return min_; }
   /// Largest sample (0 when empty).
   Tick max() const noexcept { return max_; }
-  /// The q-quantile, q in [0, 1] (upper bin edge; max() when it lies in the overflow bin).
+  /// The q-quantile, q in [0, 1] (see the class comment; max() in the overflow bin).
   Tick quantile(double q) const noexcept {
     if (count_ == 0) return 0;
     const double target = q * static_cast<double>(count_);
@@ -71,7 +72,7 @@ class JitterStats {
     for (std::size_t i = 0; i < Bins; ++i) {
       acc += bins_[i];
       if (acc >= need) {
-        const Tick edge = static_cast<Tick>(i + 1) * width_;
+        const Tick edge = static_cast<Tick>(i + 1) * width_ - 1;
         return edge < max_ ? edge : max_;
       }
     }

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# `make firmware`: installs the Arm toolchain and QEMU when missing (Debian apt), builds the
+# Cortex-M4F images in build/firmware, checks their symbols, prints flash/RAM use and runs the
+# bench image in QEMU (CTest).
+#   FIRMWARE_CHECK_STRICT=1  fail on forbidden symbols (default: report only, until the library
+#                            headers listed in docs/firmware.md stop pulling in double code)
+#   FIRMWARE_RUN=0           build and check only, do not run QEMU
+#   JOBS=n                   parallel build jobs (default 2)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=build/firmware
+pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
+
+missing=()
+for p in "${pkgs[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [[ ${#missing[@]} -gt 0 ]]; then
+  echo "firmware: installing ${missing[*]}"
+  sudo=()
+  if [[ $(id -u) -ne 0 ]]; then sudo=(sudo); fi
+  "${sudo[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends \
+    "${missing[@]}"
+fi
+
+cmake -S firmware -B "$build" -DCMAKE_TOOLCHAIN_FILE="$PWD/firmware/cmake/arm-none-eabi.cmake" \
+  >/dev/null
+cmake --build "$build" -j "${JOBS:-2}"
+
+check=(scripts/firmware_check.sh)
+if [[ "${FIRMWARE_CHECK_STRICT:-0}" != 1 ]]; then
+  check+=(--report-only)
+  echo "firmware: symbol check is REPORT-ONLY (FIRMWARE_CHECK_STRICT=1 to enforce)"
+fi
+"${check[@]}" "$build"/bench.elf "$build"/stm32f4.elf
+
+if [[ "${FIRMWARE_RUN:-1}" == 1 ]]; then
+  ctest --test-dir "$build" --output-on-failure -V -L firmware | grep -vE '^(UpdateCTest|Test project|Constructing|Checking test|Parse|Add test|test [0-9])' || true
+  ctest --test-dir "$build" -L firmware --output-on-failure >/dev/null
+fi

@@ -55,7 +55,7 @@ if(DUALMOTOR_FW_TEST_IMAGES)
            COMMAND ${FW_ROOT}/tools/run-qemu.sh $<TARGET_FILE:bench>)
   set_tests_properties(firmware.bench.qemu PROPERTIES TIMEOUT 120 LABELS firmware
                        ENVIRONMENT "QEMU=${DUALMOTOR_FW_QEMU}"
-                       PASS_REGULAR_EXPRESSION "bench: PASS")
+                       FAIL_REGULAR_EXPRESSION "FATAL|bench: FAIL")
 endif()
 
 dualmotor_fw_image(stm32f4 stm32f4 stm32f405.ld

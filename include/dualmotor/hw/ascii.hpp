@@ -27,13 +27,13 @@ enum class ParseCode : std::uint8_t {
 /// Longest number token parse_float() accepts [characters].
 inline constexpr std::size_t kMaxNumberLength = 32;
 
-/// True for ' ' and '\t'. @rt_safe
+/// True for a blank or a tab. @rt_safe
 constexpr bool is_blank(char c) noexcept { return c == ' ' || c == '\t'; }
 
 /// True for '0'..'9'. @rt_safe
 constexpr bool is_digit(char c) noexcept { return c >= '0' && c <= '9'; }
 
-/// True when `v` is neither NaN nor infinite (without <cmath>, float only). @rt_safe
+/// True when `v` is neither NaN nor infinite (float only, no `cmath`). @rt_safe
 constexpr bool is_finite(float v) noexcept {
   return v == v && v <= std::numeric_limits<float>::max() &&
          v >= -std::numeric_limits<float>::max();

@@ -177,7 +177,8 @@ void BM_FallDetector(benchmark::State& state) {
   const std::size_t a0 = dm::bench::allocation_count();
   for (auto _ : state) {
     const S v0 = v[k & kMask];
-    benchmark::DoNotOptimize(d.step(v0, S(0.1), S(0.001) * static_cast<S>(k & kMask), S(0.001)));
+    benchmark::DoNotOptimize(
+        d.step(v0, S(0.1), static_cast<dm::Tick>(1000 * (k & kMask)), S(0.001)));
     if (d.detected()) d.reset();
     ++k;
   }
@@ -254,11 +255,11 @@ void BM_SafetyMonitor(benchmark::State& state) {
   for (auto _ : state) {
     const std::size_t i = k & kMask;
     dm::Measurements<S> m;
-    // Relative times (the monitor's clock checks only need them increasing); restarted with
-    // reset() at each wrap so that float keeps its resolution.
-    m.time = S(0.001) * static_cast<S>(i + 1);
+    // Integer times (the monitor's clock checks only need them increasing); restarted with
+    // reset() at each wrap.
+    m.time = static_cast<dm::Tick>(1000 * (i + 1));
     m.encoder_stamp = m.time;
-    m.force_stamp = m.time - S(0.005);
+    m.force_stamp = m.time - 5000;
     m.w1 = w[i];
     m.w2 = w[(i + 7) & kMask] * S(0.1);
     m.theta1 = w[(i + 3) & kMask];

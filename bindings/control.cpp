@@ -49,14 +49,15 @@ void bind_actuator(py::module_& m) {
 
   StructBinder<Measurements<S>>(m, "Measurements",
                                 "What the controller reads each period (SI units, stamped).")
-      .field("time", &Measurements<S>::time, "Controller clock at this step [s]")
+      .field("time", &Measurements<S>::time, "Controller clock at this period, integer [us]")
       .field("theta1", &Measurements<S>::theta1, "EM1 angle, positive lifts [rad]")
       .field("theta2", &Measurements<S>::theta2, "EM2 angle, positive lifts [rad]")
       .field("w1", &Measurements<S>::w1, "EM1 speed [rad/s]")
       .field("w2", &Measurements<S>::w2, "EM2 speed [rad/s]")
-      .field("encoder_stamp", &Measurements<S>::encoder_stamp, "Encoder sample time [s]")
+      .field("encoder_stamp", &Measurements<S>::encoder_stamp, "Encoder sample time, integer [us]")
       .field("force", &Measurements<S>::force, "Strap tension from the load cell [N]")
-      .field("force_stamp", &Measurements<S>::force_stamp, "Load-cell sample time [s]")
+      .field("force_stamp", &Measurements<S>::force_stamp,
+             "Load-cell sample time, integer [us] (kNoStamp: none yet)")
       .field("faults", &Measurements<S>::faults, "FaultFlag bits (int)")
       .finish();
 

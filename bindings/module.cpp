@@ -2,10 +2,14 @@
 // The extension module dualmotor._dualmotor; each area registers itself (bind_*), in dependency
 // order so that signatures name the Python types.
 #include "common.hpp"
+#include "dualmotor/core/time.hpp"
 
 PYBIND11_MODULE(_dualmotor, m) {
   m.doc() = "dualmotor C++ core (use the `dualmotor` package, which re-exports this module)";
   m.attr("__version__") = DUALMOTOR_VERSION_STRING;
+  // Integer time: stamps are microseconds on the controller clock.
+  m.attr("TICKS_PER_SECOND") = dualmotor::kTicksPerSecond;
+  m.attr("NO_STAMP") = dualmotor::kNoStamp;
   dualmotor::py_bindings::bind_core(m);
   dualmotor::py_bindings::bind_friction(m);
   dualmotor::py_bindings::bind_filters(m);

@@ -331,8 +331,10 @@ void bind_actuator_sim(py::module_& m) {
             return out;
           },
           "Measurements the controller sees now (sampled, delayed, noisy, stamped).")
-      .def("write", &SimulatedActuator<S>::write, py::arg("command"),
-           "Applies a Command (non-finite values are replaced by 0 and counted).")
+      .def(
+          "write", [](SimulatedActuator<S>& a, const Command<S>& c) { return a.write(c); },
+          py::arg("command"),
+          "Applies a Command (non-finite values are replaced by 0 and counted).")
       .def(
           "advance",
           [](SimulatedActuator<S>& a, S dt) {

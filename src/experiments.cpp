@@ -117,20 +117,21 @@ AssistanceStats assistance_stats(const Recorder<double>& rec, double split) {
 }
 
 FallStats fall_stats(const Recorder<double>& rec, const LiftStatus<double>& st, double mass,
-                     double g, double fall_time, double contact_height, bool contact_on,
-                     double dt) {
+                     double g, double fall_time, double contact_height, bool contact_on, double dt,
+                     Tick clock_offset) {
   FallStats f;
   f.fall_time = fall_time;
   const FallDetection<double>& d = st.detection;
   if (!d.detected) return f;
   f.detected = true;
-  f.detect_time = d.time;
+  const double d_time = to_seconds<double>(d.time - clock_offset);  // simulation time [s]
+  f.detect_time = d_time;
   f.detect_speed = std::abs(d.speed);
   f.detect_height = d.height;
   const std::size_t n = rec.rows();
   std::size_t i0 = 0;
-  while (i0 < n && col(rec, i0, kColTime) < d.time - 1e-9) ++i0;
-  double lowest = d.height, t_low = d.time;
+  while (i0 < n && col(rec, i0, kColTime) < d_time - 1e-9) ++i0;
+  double lowest = d.height, t_low = d_time;
   std::size_t end = n;  // end of recovery (first Transfer row after FallRecovery)
   bool in_recovery = false;
   const int lag = static_cast<int>(std::lround(0.02 / dt));
@@ -157,13 +158,13 @@ FallStats fall_stats(const Recorder<double>& rec, const LiftStatus<double>& st, 
     }
   }
   f.distance = d.height - lowest;
-  f.stop_time = t_low - d.time;
+  f.stop_time = t_low - d_time;
   f.mean_decel = f.distance > 0 ? f.detect_speed * f.detect_speed / (2.0 * f.distance) : kNaN;
   f.mean_force = mass * (g + f.mean_decel);
   if (end < n) {
     f.recovered = true;
     f.recovery_error = xcol(rec, end, kRunX0Measured) - d.height;
-    f.recovery_time = col(rec, end, kColTime) - d.time;
+    f.recovery_time = col(rec, end, kColTime) - d_time;
   }
   return f;
 }
@@ -237,7 +238,8 @@ TrialResult run_trial(const Scenario& s, const Identification& id, const TrialOp
   }
   r.assistance = assistance_stats(rec, opt.split_speed);
   r.fall = fall_stats(rec, run->controller().status(), s.patient.mass, cfg.plant.patient.g,
-                      s.fall_time(), s.patient.contact_height, s.patient.contact, dt);
+                      s.fall_time(), s.patient.contact_height, s.patient.contact, dt,
+                      run->actuator().config().clock_offset);
   r.refusals = run->refusals();
   if (r.refusals > 0) r.last_refusal = formatted(last_ref);
   if (!opt.csv_path.empty() && !write_csv(rec, opt.csv_path)) {

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "dualmotor/control/force_control.hpp"
+#include "dualmotor/loop.hpp"
 
 namespace dualmotor::sim {
 namespace {
@@ -24,43 +25,78 @@ struct Mean {
 // One friction level: the output moves at v_ref under a hanging load, EM2 in a PI speed loop on
 // its own encoder (the bench's velocity mode), EM1 at w1_set (0 or the offset speed). Returns
 // the steady-state averages.
-FrictionPoint run_level(SimulatedActuator<double>& sim, double v_ref, double w1_set,
-                        const FrictionSweepOptions& opt, double& integ) {
-  const ActuatorParams<double>& p = sim.config().plant.actuator;
-  const double dt = 1.0 / opt.rate;
-  // EM2-side inertia with the load (reflected): the loop is designed for ~30 rad/s.
-  const double load_mass = sim.config().plant.patient.mass;
-  const double J = p.em2.inertia + load_mass * (p.r / p.R2) * (p.r / p.R2);
-  const double kp = 30.0 * J, ki = 0.25 * 30.0 * kp;
+// The bench's EM2 speed loop as a ControlLoop controller. Each period it first averages the
+// measurement it is given when the PREVIOUS period lay in the averaging window (that
+// measurement is the state the previous command produced), then computes its command.
+struct LevelController {
+  LevelController(const ActuatorParams<double>& p_, double v_ref_, double w1_set_, double kp_,
+                  double ki_, double ramp_, double window_, double t_end_, double& integ_)
+      : p(p_),
+        v_ref(v_ref_),
+        w1_set(w1_set_),
+        kp(kp_),
+        ki(ki_),
+        ramp(ramp_),
+        window(window_),
+        t_end(t_end_),
+        integ(integ_) {}
+  const ActuatorParams<double>& p;
+  double v_ref, w1_set, kp, ki, ramp, window, t_end;
+  double& integ;
+  double v_start = 0.0, t = 0.0, prev_t = -1.0, prev_tau2 = 0.0;
+  bool first = true;
   Mean v0, w1, w2, f, t2;
-  const double ramp = 0.25;
-  const double t_end = ramp + opt.settle + opt.average;
-  Measurements<double> m;
-  sim.read(m);
-  double v_start = p.r * (m.w1 / p.R1 + m.w2 / p.R2);
-  for (double t = 0.0; t < t_end - 1e-12; t += dt) {
-    sim.read(m);
+
+  bool done() const { return !(t < t_end - 1e-12); }
+  Command<double> step(const Measurements<double>& m, double dt) noexcept {
+    if (first) {
+      v_start = p.r * (m.w1 / p.R1 + m.w2 / p.R2);
+      first = false;
+    }
+    if (prev_t >= window) {
+      v0.add(p.r * (m.w1 / p.R1 + m.w2 / p.R2));
+      w1.add(m.w1);
+      w2.add(m.w2);
+      f.add(m.force);
+      t2.add(prev_tau2);
+    }
+    Command<double> c;
+    c.em1_mode = Em1Mode::kVelocity;
+    c.em1_velocity = w1_set;
+    c.brake_angle = 0.0;  // servo fully back: pads clear
+    if (done()) {         // the extra period that only collects the last sample
+      c.em2_torque = prev_tau2;
+      prev_t = -1.0;
+      return c;
+    }
     const double vr = t < ramp ? v_start + (v_ref - v_start) * t / ramp : v_ref;
     const double w2_ref = p.R2 * (vr / p.r - w1_set / p.R1);
     const double e = w2_ref - m.w2;
     integ += ki * e * dt;
     const double ff = p.r * m.force / p.R2;
-    Command<double> c;
-    c.em1_mode = Em1Mode::kVelocity;
-    c.em1_velocity = w1_set;
     c.em2_torque = ff + kp * e + integ;
-    c.brake_angle = 0.0;  // servo fully back: pads clear
-    sim.write(c);
-    sim.advance(dt);
-    if (t >= ramp + opt.settle) {
-      sim.read(m);
-      v0.add(p.r * (m.w1 / p.R1 + m.w2 / p.R2));
-      w1.add(m.w1);
-      w2.add(m.w2);
-      f.add(m.force);
-      t2.add(c.em2_torque);
-    }
+    prev_t = t;
+    prev_tau2 = c.em2_torque;
+    t += dt;
+    return c;
   }
+};
+
+FrictionPoint run_level(Actuator<double>& act, Clock& clock, const ActuatorParams<double>& p,
+                        double load_mass, double v_ref, double w1_set,
+                        const FrictionSweepOptions& opt, double& integ) {
+  LoopConfig lc;
+  lc.period = to_ticks(1.0 / opt.rate);
+  ControlLoop<double> loop(act, clock, lc);
+  // EM2-side inertia with the load (reflected): the loop is designed for ~30 rad/s.
+  const double J = p.em2.inertia + load_mass * (p.r / p.R2) * (p.r / p.R2);
+  const double kp = 30.0 * J, ki = 0.25 * 30.0 * kp;
+  const double ramp = 0.25;
+  LevelController ctl(p, v_ref, w1_set, kp, ki, ramp, ramp + opt.settle,
+                      ramp + opt.settle + opt.average, integ);
+  while (!ctl.done()) loop.period(ctl);
+  loop.period(ctl);  // collects the state the last command produced
+  const Mean &v0 = ctl.v0, &w1 = ctl.w1, &w2 = ctl.w2, &f = ctl.f, &t2 = ctl.t2;
   FrictionPoint pt;
   pt.v0 = v0.value();
   pt.w1 = w1.value();
@@ -89,12 +125,14 @@ FrictionIdentification identify_friction(const SimConfig& base, const FrictionSw
       cfg.plant.initial_tension = -1.0;
       cfg.plant.trajectory.clear();
       auto sim = std::make_unique<SimulatedActuator<double>>(cfg);
+      SimulatedClock<double> clock(*sim);
       double integ = 0.0;
       const double w1_set = with_offset ? opt.em1_offset : 0.0;
       // Levels from slow to fast, alternating direction, so the load moves back and forth.
       for (double v : opt.speeds) {
         for (double sgn : {1.0, -1.0}) {
-          out.points.push_back(run_level(*sim, sgn * v, w1_set, opt, integ));
+          out.points.push_back(run_level(*sim, clock, cfg.plant.actuator, cfg.plant.patient.mass,
+                                         sgn * v, w1_set, opt, integ));
         }
       }
     }
@@ -127,30 +165,52 @@ BrakeIdentification identify_brake(const SimConfig& base, const BrakeSweepOption
     cfg.plant.trajectory.clear();
     cfg.plant.initial_tension = 0.0;
     auto sim = std::make_unique<SimulatedActuator<double>>(cfg);
-    Measurements<double> m;
-    Mean f, w2;
-    double slip_start = -1.0;
+    SimulatedClock<double> clock(*sim);
+    LoopConfig lc;
+    lc.period = to_ticks(dt);
+    ControlLoop<double> loop(*sim, clock, lc);
+    // The sweep as a ControlLoop controller: each period first judges the state the previous
+    // command produced (the measurement it is given), then commands the next period.
+    struct Sweep {
+      Sweep(const ActuatorParams<double>& p_, const BrakeSweepOptions& opt_, double angle_)
+          : p(p_), opt(opt_), angle(angle_) {}
+      const ActuatorParams<double>& p;
+      const BrakeSweepOptions& opt;
+      double angle;
+      double t = 0.0, prev_t = -1.0, slip_start = -1.0;
+      bool done = false;
+      Measurements<double> m{};
+      Mean f, w2;
+      Command<double> step(const Measurements<double>& meas, double period) noexcept {
+        m = meas;
+        if (prev_t >= 0.0) {
+          const double tp = prev_t;
+          if (slip_start < 0.0 && tp > 0.5 && m.w2 < -0.5 * p.R2 * opt.em1_speed / p.R1) {
+            slip_start = tp;
+          }
+          if (slip_start >= 0.0 && tp >= slip_start + opt.slip_time) {
+            f.add(m.force);
+            w2.add(m.w2);
+            if (tp >= slip_start + opt.slip_time + opt.average) done = true;
+          }
+        }
+        if (!(t < opt.max_time)) done = true;
+        Command<double> c;
+        c.em1_mode = Em1Mode::kVelocity;
+        c.em1_velocity = t < 0.5 ? 0.0 : opt.em1_speed;  // wait for the servo, then pull
+        c.em2_torque = 0.0;
+        c.brake_angle = angle;
+        prev_t = t;
+        t += period;
+        return c;
+      }
+    } sweep(p, opt, angle);
+    while (!sweep.done) loop.period(sweep);
+    const Measurements<double>& m = sweep.m;
+    const Mean& f = sweep.f;
+    const double slip_start = sweep.slip_start;
     BrakePoint pt;
     pt.angle = angle;
-    for (double t = 0.0; t < opt.max_time; t += dt) {
-      sim->read(m);
-      Command<double> c;
-      c.em1_mode = Em1Mode::kVelocity;
-      c.em1_velocity = t < 0.5 ? 0.0 : opt.em1_speed;  // wait for the servo, then pull
-      c.em2_torque = 0.0;
-      c.brake_angle = angle;
-      sim->write(c);
-      sim->advance(dt);
-      sim->read(m);
-      if (slip_start < 0.0 && t > 0.5 && m.w2 < -0.5 * p.R2 * opt.em1_speed / p.R1) {
-        slip_start = t;
-      }
-      if (slip_start >= 0.0 && t >= slip_start + opt.slip_time) {
-        f.add(m.force);
-        w2.add(m.w2);
-        if (t >= slip_start + opt.slip_time + opt.average) break;
-      }
-    }
     pt.slipped = slip_start >= 0.0 && f.n > 0;
     pt.force = pt.slipped ? f.value() : m.force;
     pt.torque = pt.force * p.r / p.R2;

@@ -120,7 +120,7 @@ TEMPLATE_TEST_CASE("fall detector: noise below the threshold never triggers", "[
   for (int k = 0; k < n; ++k) {
     const double v = rng.normal(-0.75, 0.04);
     if (v <= -0.90) ++crossings;
-    det.step(S(v), S(0), S(k * dt), S(dt));
+    det.step(S(v), S(0), dualmotor::to_ticks(k * dt), S(dt));
   }
   CHECK(g.count() == 0);
   INFO("single-sample threshold crossings: " << crossings);
@@ -135,7 +135,7 @@ TEMPLATE_TEST_CASE("fall detector: noise below the threshold never triggers", "[
   FallDetector<S> det_raw(raw);
   Rng rng2(11);
   for (int k = 0; k < n && !det_raw.detected(); ++k) {
-    det_raw.step(S(rng2.normal(-0.75, 0.04)), S(0), S(k * dt), S(dt));
+    det_raw.step(S(rng2.normal(-0.75, 0.04)), S(0), dualmotor::to_ticks(k * dt), S(dt));
   }
   CHECK(det_raw.detected());
 }
@@ -156,7 +156,7 @@ TEMPLATE_TEST_CASE("fall detector: a real fall is detected within the debounce b
       const double v_true = -a * t;
       if (t_cross < 0 && v_true <= -0.90) t_cross = t;
       const double v = v_true + rng.normal(0, 0.02);
-      if (det.step(S(v), S(-0.5 * a * t * t), S(t), S(dt))) {
+      if (det.step(S(v), S(-0.5 * a * t * t), dualmotor::to_ticks(t), S(dt))) {
         t_det = t;
         break;
       }
@@ -173,7 +173,7 @@ TEMPLATE_TEST_CASE("fall detector: a real fall is detected within the debounce b
     CHECK(delay >= -2 * 0.02 / a);
     CHECK(double(det.detection().speed) <= -0.90);
     CHECK(double(det.detection().height) == Approx(-0.5 * a * t_det * t_det).margin(1e-5));
-    CHECK(double(det.detection().time) == Approx(t_det));
+    CHECK(dualmotor::to_seconds<double>(det.detection().time) == Approx(t_det));
   }
 }
 
@@ -354,7 +354,7 @@ TEST_CASE("fall arrest on the stick/slip plant: phases in order, standstill", "[
           arresting = true;
           x_det = det.detection().height;
           v_det = det.detection().speed;
-          t_det = m.time;
+          t_det = dualmotor::to_seconds<double>(m.time);
           fa.start(v_det, cs.mass);
           phases.push_back(FallPhase::kBraking);
         }

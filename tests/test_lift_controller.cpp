@@ -34,14 +34,14 @@ namespace {
 // A consistent, healthy measurement stream at 250 Hz (lift standing still, 300 N on the strap).
 template <typename S>
 struct Stream {
-  double t = 0;
+  dualmotor::Tick t = 0;  // [us]
   Measurements<S> next() {
-    t += 0.004;
+    t += 4000;
     Measurements<S> m;
-    m.time = S(t);
-    m.encoder_stamp = S(t);
+    m.time = t;
+    m.encoder_stamp = t;
     m.force = S(300);
-    m.force_stamp = S(t - 0.002);
+    m.force_stamp = t - 2000;
     return m;
   }
 };
@@ -89,8 +89,6 @@ TEMPLATE_TEST_CASE("each fault cause gives the safe command and the right cause,
     void (*corrupt)(Measurements<S>&, S&);
   };
   const Case cases[] = {
-      {"time NaN", FaultCause::kNonFinite, MeasurementField::kTime,
-       [](Measurements<S>& m, S&) { m.time = std::numeric_limits<S>::quiet_NaN(); }},
       {"theta1 NaN", FaultCause::kNonFinite, MeasurementField::kTheta1,
        [](Measurements<S>& m, S&) { m.theta1 = std::numeric_limits<S>::quiet_NaN(); }},
       {"theta2 inf", FaultCause::kNonFinite, MeasurementField::kTheta2,
@@ -99,12 +97,14 @@ TEMPLATE_TEST_CASE("each fault cause gives the safe command and the right cause,
        [](Measurements<S>& m, S&) { m.w1 = std::numeric_limits<S>::quiet_NaN(); }},
       {"w2 NaN", FaultCause::kNonFinite, MeasurementField::kW2,
        [](Measurements<S>& m, S&) { m.w2 = std::numeric_limits<S>::quiet_NaN(); }},
-      {"encoder_stamp NaN", FaultCause::kNonFinite, MeasurementField::kEncoderStamp,
-       [](Measurements<S>& m, S&) { m.encoder_stamp = std::numeric_limits<S>::quiet_NaN(); }},
+      {"encoder stamp missing", FaultCause::kClock, MeasurementField::kEncoderStamp,
+       [](Measurements<S>& m, S&) { m.encoder_stamp = dualmotor::kNoStamp; }},
       {"force NaN", FaultCause::kNonFinite, MeasurementField::kForce,
        [](Measurements<S>& m, S&) { m.force = std::numeric_limits<S>::quiet_NaN(); }},
-      {"force_stamp -inf", FaultCause::kNonFinite, MeasurementField::kForceStamp,
-       [](Measurements<S>& m, S&) { m.force_stamp = -std::numeric_limits<S>::infinity(); }},
+      {"force stamp missing", FaultCause::kLoadCellStale, MeasurementField::kForceStamp,
+       [](Measurements<S>& m, S&) { m.force_stamp = dualmotor::kNoStamp; }},
+      {"force stamp in the future", FaultCause::kClock, MeasurementField::kForceStamp,
+       [](Measurements<S>& m, S&) { m.force_stamp = m.time + 10000; }},
       {"dt NaN", FaultCause::kNonFinite, MeasurementField::kDt,
        [](Measurements<S>&, S& dt) { dt = std::numeric_limits<S>::quiet_NaN(); }},
       {"dt too short", FaultCause::kDtOutOfRange, MeasurementField::kDt,
@@ -122,13 +122,13 @@ TEMPLATE_TEST_CASE("each fault cause gives the safe command and the right cause,
       {"force above max", FaultCause::kForceHigh, MeasurementField::kForce,
        [](Measurements<S>& m, S&) { m.force = S(4000); }},  // 1.25 x 3118 = 3898 N
       {"time backwards", FaultCause::kClock, MeasurementField::kTime,
-       [](Measurements<S>& m, S&) { m.time = m.time - S(0.1); }},
+       [](Measurements<S>& m, S&) { m.time = m.time - 100000; }},
       {"time jumps 5 s ahead (then back)", FaultCause::kClock, MeasurementField::kTime,
-       [](Measurements<S>& m, S&) { m.time = m.time + S(5); }},
-      {"time 1e30", FaultCause::kClock, MeasurementField::kTime,
-       [](Measurements<S>& m, S&) { m.time = S(1e30); }},
+       [](Measurements<S>& m, S&) { m.time = m.time + 5000000; }},
+      {"time 2^62 us", FaultCause::kClock, MeasurementField::kTime,
+       [](Measurements<S>& m, S&) { m.time = dualmotor::Tick(1) << 62; }},
       {"encoder stamp in the future", FaultCause::kClock, MeasurementField::kEncoderStamp,
-       [](Measurements<S>& m, S&) { m.encoder_stamp = m.time + S(0.01); }},
+       [](Measurements<S>& m, S&) { m.encoder_stamp = m.time + 10000; }},
   };
   (void)nan;
   (void)inf;
@@ -202,7 +202,7 @@ TEMPLATE_TEST_CASE("stale encoder and stale load cell", "[safety]", float, doubl
     Stream<S> s;
     run_ok(lc, s, 5);
     auto m0 = s.next();
-    const S frozen = m0.encoder_stamp;
+    const dualmotor::Tick frozen = m0.encoder_stamp;
     lc.step(m0, OperatorInput<S>{}, S(0.004));  // the last fresh stamp
     for (int k = 1; k <= 5; ++k) {
       auto m = s.next();
@@ -230,11 +230,11 @@ TEMPLATE_TEST_CASE("stale encoder and stale load cell", "[safety]", float, doubl
     LiftController<S> lc(cfg);
     Stream<S> s;
     // A 10 Hz load cell: stamp updates every 0.1 s. No fault for 2 s.
-    double last = 0;
+    dualmotor::Tick last = 0;
     for (int k = 0; k < 500; ++k) {
       auto m = s.next();
-      if (s.t - last >= 0.1) last = s.t;
-      m.force_stamp = S(last);
+      if (s.t - last >= 100000) last = s.t;
+      m.force_stamp = last;
       lc.step(m, OperatorInput<S>{}, S(0.004));
     }
     CHECK(lc.status().mode == Mode::kTransfer);
@@ -242,7 +242,7 @@ TEMPLATE_TEST_CASE("stale encoder and stale load cell", "[safety]", float, doubl
     int k = 0;
     while (lc.status().mode != Mode::kFault && k < 200) {
       auto m = s.next();
-      m.force_stamp = S(last);
+      m.force_stamp = last;
       lc.step(m, OperatorInput<S>{}, S(0.004));
       ++k;
     }
@@ -252,7 +252,7 @@ TEMPLATE_TEST_CASE("stale encoder and stale load cell", "[safety]", float, doubl
     OperatorInput<S> reset;
     reset.request = Request::kReset;
     auto m = s.next();
-    m.force_stamp = S(last);
+    m.force_stamp = last;
     lc.step(m, reset, S(0.004));
     CHECK(lc.status().mode == Mode::kFault);
     CHECK(lc.status().refusal.code == dualmotor::RefusalCode::kFaultPersists);

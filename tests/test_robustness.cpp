@@ -28,6 +28,22 @@ using dualmotor::test::Rng;
 
 namespace {
 
+// Extreme integer stamps: missing, far past/future, the ends of the range.
+dualmotor::Tick special_tick(Rng& rng) {
+  switch (rng.integer(0, 4)) {
+    case 0:
+      return dualmotor::kNoStamp;
+    case 1:
+      return std::numeric_limits<dualmotor::Tick>::max();
+    case 2:
+      return -(dualmotor::Tick(1) << 62);
+    case 3:
+      return dualmotor::Tick(1) << 62;
+    default:
+      return 0;
+  }
+}
+
 template <typename S>
 S special(Rng& rng) {
   switch (rng.integer(0, 7)) {
@@ -90,19 +106,20 @@ void run_sequence(LiftController<S>& lc, Rng& rng, int steps, Result& res) {
     enc_stamp = t;
     if (rng.uniform(0, 1) < 0.3) f_stamp = t;  // ~75 Hz load cell
     Measurements<S> m;
-    m.time = S(t);
+    const auto us = [](double x) { return static_cast<dualmotor::Tick>(std::llround(x * 1e6)); };
+    m.time = us(t);
     m.theta1 = S(th1);
     m.theta2 = S(th2);
     m.w1 = S(w1);
     m.w2 = S(w2);
-    m.encoder_stamp = S(enc_stamp);
+    m.encoder_stamp = us(enc_stamp);
     m.force = S(force + rng.normal(0, 3));
-    m.force_stamp = S(f_stamp);
+    m.force_stamp = us(f_stamp);
     S sdt = S(dt);
     if (rng.uniform(0, 1) < corrupt) {
       switch (rng.integer(0, 11)) {
         case 0:
-          m.time = special<S>(rng);
+          m.time = special_tick(rng);
           break;
         case 1:
           m.theta1 = special<S>(rng);
@@ -117,19 +134,19 @@ void run_sequence(LiftController<S>& lc, Rng& rng, int steps, Result& res) {
           m.w2 = special<S>(rng);
           break;
         case 5:
-          m.encoder_stamp = special<S>(rng);
+          m.encoder_stamp = special_tick(rng);
           break;
         case 6:
           m.force = special<S>(rng);
           break;
         case 7:
-          m.force_stamp = special<S>(rng);
+          m.force_stamp = special_tick(rng);
           break;
         case 8:
           sdt = special<S>(rng);
           break;
         case 9:
-          m.time = S(t - rng.uniform(0, 10));
+          m.time = us(t - rng.uniform(0, 10));
           break;  // clock going backwards
         case 10:
           m.faults = 1u << rng.integer(0, 6);

@@ -217,11 +217,11 @@ TEST_CASE("fault injection: driver faults, power loss (both brake types), sensor
     sim.advance(0.1);
     sim.freeze_sensor(SensorId::kLoadCell, true);
     sim.read(m);
-    const double stamp = m.force_stamp;
+    const dualmotor::Tick stamp = m.force_stamp;
     sim.advance(0.2);
     sim.read(m);
     CHECK(m.force_stamp == stamp);
-    CHECK(m.time - m.force_stamp > 0.19);
+    CHECK(m.time - m.force_stamp > 190000);
     sim.nan_sensor(SensorId::kEncoder2, true);
     sim.read(m);
     CHECK(std::isnan(m.w2));

@@ -210,15 +210,15 @@ TEST_CASE("simulated lift: measurements carry the sensors' own stamps at 250 Hz 
     cmd.brake_angle = 2.4;
     sim.write(cmd);
     dualmotor::Measurements<double> m;
-    double last_force_stamp = -1;
+    dualmotor::Tick last_force_stamp = dualmotor::kNoStamp;
     int new_force = 0;
     for (int k = 0; k < std::lround(1.0 / control_dt); ++k) {
       sim.advance(control_dt);
       sim.read(m);
-      CHECK(m.time == Approx((k + 1) * control_dt).margin(1e-12));
-      CHECK(m.time - m.encoder_stamp < 1e-3 + 1e-9);  // 1 kHz encoders
-      if (m.force_stamp >= 0.0) {
-        CHECK(m.time - m.force_stamp < 1.0 / 80.0 + 1e-9);
+      CHECK(m.time == std::llround((k + 1) * control_dt * 1e6));  // integer microseconds
+      CHECK(m.time - m.encoder_stamp < 1000);                     // 1 kHz encoders
+      if (m.force_stamp != dualmotor::kNoStamp) {
+        CHECK(m.time - m.force_stamp < 12500);  // 80 Hz
         if (m.force_stamp != last_force_stamp) ++new_force;
         last_force_stamp = m.force_stamp;
       }

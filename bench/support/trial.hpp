@@ -146,7 +146,7 @@ RecordedTrial<S> record_trial(const sim::Scenario& s, const LiftConfig<S>& cfg) 
   {
     Measurements<S> m;
     act.measure(m);
-    for (int k = 0; k < 1000 && !(m.force_stamp >= S(0)); ++k) {
+    for (int k = 0; k < 1000 && m.force_stamp == dualmotor::kNoStamp; ++k) {
       act.advance(r.dt);
       act.measure(m);
       ++r.warmup;

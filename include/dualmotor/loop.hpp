@@ -9,6 +9,10 @@
 ///     clock.now() -> actuator.read(m) -> controller.step(m, dt) -> actuator.write(c)
 ///       -> observer.on_period(record) -> clock.sleep_until(next deadline)
 ///
+/// The observer runs before the sleep: a record is one instant (a simulator's truth is the
+/// state at the time of the read, the same instant as the measurements and the command
+/// computed from them).
+///
 /// The loop turns I/O failures and overruns into measurement fault bits (kFaultCommLost,
 /// kFaultOverrun), so that the controller's own safety monitor takes the lift to the safe
 /// state: the loop itself never decides a command.

@@ -49,7 +49,7 @@ S exercise() {
   LiftController<S> lc(LiftConfig<S>::prototype());
   OperatorInput<S> op;
   op.request = Request::kSwitchToAssistance;
-  m.time = S(0.004);
+  m.time = 4000;
   m.encoder_stamp = m.time;
   const Command<S> c = lc.step(m, op, S(0.004));
   acc += c.em1_velocity + c.em2_torque + c.brake_angle + lc.status().x0;

@@ -168,10 +168,10 @@ def test_brake_law_reproduces_the_paper_theory_column():
 
 def test_fall_detector_and_weighing():
     det = dm.FallDetector(dm.FallDetectorConfig(v_detect=0.9, min_periods=2, debounce_time=0.0))
-    assert not det.step(-0.5, 1.0, 0.0, 0.004)
-    assert not det.step(-0.95, 1.0, 0.004, 0.004)
-    assert det.step(-0.97, 0.99, 0.008, 0.004)
-    assert det.detection.speed == -0.97 and det.detection.crossing_time == 0.004
+    assert not det.step(-0.5, 1.0, 0, 0.004)  # times are integer microseconds
+    assert not det.step(-0.95, 1.0, 4000, 0.004)
+    assert det.step(-0.97, 0.99, 8000, 0.004)
+    assert det.detection.speed == -0.97 and det.detection.crossing_time == 4000
     w = dm.Weighing(dm.WeighingConfig(settle_time=0.0, min_samples=4, g=G))
     for _ in range(4):
         r = w.step(0.0, 75 * G, True, 0.004)
@@ -197,7 +197,8 @@ def test_fsm_refuses_assistance_without_a_mass_and_says_why():
 
 
 def _measurements(t, force=700.0):
-    return dm.Measurements(time=t, encoder_stamp=t, force=force, force_stamp=t)
+    us = round(t * dm.TICKS_PER_SECOND)  # stamps are integer microseconds
+    return dm.Measurements(time=us, encoder_stamp=us, force=force, force_stamp=us)
 
 
 def test_safety_monitor_latches_nan_with_the_field():
@@ -237,8 +238,9 @@ def test_lift_controller_commands_stay_finite_and_limited_for_random_inputs():
         for i in range(6):
             if rng.random() < 0.05:
                 vals[i] = specials[rng.integers(len(specials))]
-        m = dm.Measurements(time=t, theta1=vals[0], theta2=vals[1], w1=vals[2], w2=vals[3],
-                            encoder_stamp=t, force=abs(vals[4]) * 5, force_stamp=t - 0.01)
+        us = round(t * 1e6)
+        m = dm.Measurements(time=us, theta1=vals[0], theta2=vals[1], w1=vals[2], w2=vals[3],
+                            encoder_stamp=us, force=abs(vals[4]) * 5, force_stamp=us - 10000)
         op = dm.OperatorInput(request=dm.Request(int(rng.integers(0, 9))), value=vals[5],
                               jog=float(rng.uniform(-2, 2)))
         cmd = c.step(m, op, 0.004 if rng.random() > 0.02 else float(vals[5]))

@@ -161,7 +161,7 @@ def test_simulated_actuator_stepping_from_python():
     sim = dm.SimulatedActuator(dm.prototype_sim_config(2))
     ctrl = dm.LiftController()
     rec = dm.Recorder(capacity=100)
-    while sim.read().force_stamp < 0:  # power-up: wait for the first load-cell conversion
+    while sim.read().force_stamp == dm.NO_STAMP:  # power-up: wait for the first conversion
         sim.advance(0.004)
     t0 = sim.time
     for _ in range(100):

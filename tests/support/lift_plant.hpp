@@ -54,14 +54,14 @@ class LiftPlant {
   /// Measurements at the current time (encoders exact, load cell sampled).
   Measurements<double> measure() const {
     Measurements<double> m;
-    m.time = t;
+    m.time = dualmotor::to_ticks(t);
     m.theta1 = theta1;
     m.theta2 = theta2;
     m.w1 = w1;
     m.w2 = w2();
-    m.encoder_stamp = t;
+    m.encoder_stamp = m.time;
     m.force = load_cell;
-    m.force_stamp = load_cell_stamp;
+    m.force_stamp = dualmotor::to_ticks(load_cell_stamp);
     return m;
   }
 

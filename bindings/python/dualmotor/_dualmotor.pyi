@@ -2509,12 +2509,12 @@ class FallDetection:
         """
     def __repr__(self) -> str: ...
     @property
-    def crossing_time(self) -> float:
+    def crossing_time(self) -> int:
         """
         First sample below [s]
         """
     @crossing_time.setter
-    def crossing_time(self, value: float) -> None: ...
+    def crossing_time(self, value: int) -> None: ...
     @property
     def detected(self) -> bool:
         """
@@ -2542,12 +2542,12 @@ class FallDetection:
     @speed.setter
     def speed(self, value: float) -> None: ...
     @property
-    def time(self) -> float:
+    def time(self) -> int:
         """
         Detection time [s]
         """
     @time.setter
-    def time(self, value: float) -> None: ...
+    def time(self, value: int) -> None: ...
     def to_dict(self) -> dict:
         """
         The fields as a (nested) dict of plain Python values.
@@ -2583,7 +2583,7 @@ class FallDetector:
         """
         Clears the detection.
         """
-    def step(self, v0: float, x0: float, time: float, dt: float) -> bool:
+    def step(self, v0: float, x0: float, time: int, dt: float) -> bool:
         """
         One period: output speed v0 [m/s], position x0 [m], time [s], dt [s]; returns True once a fall is detected (latched).
         """
@@ -4343,12 +4343,12 @@ class LiftStatus:
     @saturation.setter
     def saturation(self, value: int) -> None: ...
     @property
-    def time(self) -> float:
+    def time(self) -> int:
         """
         Measurement time [s]
         """
     @time.setter
-    def time(self, value: float) -> None: ...
+    def time(self, value: int) -> None: ...
     def to_dict(self) -> dict:
         """
         The fields as a (nested) dict of plain Python values.
@@ -4836,12 +4836,12 @@ class Measurements:
         """
     def __repr__(self) -> str: ...
     @property
-    def encoder_stamp(self) -> float:
+    def encoder_stamp(self) -> int:
         """
-        Encoder sample time [s]
+        Encoder sample time, integer [us]
         """
     @encoder_stamp.setter
-    def encoder_stamp(self, value: float) -> None: ...
+    def encoder_stamp(self, value: int) -> None: ...
     @property
     def faults(self) -> int:
         """
@@ -4857,12 +4857,12 @@ class Measurements:
     @force.setter
     def force(self, value: float) -> None: ...
     @property
-    def force_stamp(self) -> float:
+    def force_stamp(self) -> int:
         """
-        Load-cell sample time [s]
+        Load-cell sample time, integer [us] (kNoStamp: none yet)
         """
     @force_stamp.setter
-    def force_stamp(self, value: float) -> None: ...
+    def force_stamp(self, value: int) -> None: ...
     @staticmethod
     def from_dict(data: dict) -> Measurements:
         """
@@ -4883,12 +4883,12 @@ class Measurements:
     @theta2.setter
     def theta2(self, value: float) -> None: ...
     @property
-    def time(self) -> float:
+    def time(self) -> int:
         """
-        Controller clock at this step [s]
+        Controller clock at this period, integer [us]
         """
     @time.setter
-    def time(self, value: float) -> None: ...
+    def time(self, value: int) -> None: ...
     def to_dict(self) -> dict:
         """
         The fields as a (nested) dict of plain Python values.

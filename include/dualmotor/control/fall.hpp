@@ -11,6 +11,7 @@
 #include "dualmotor/core/kinematics.hpp"
 #include "dualmotor/core/params.hpp"
 #include "dualmotor/core/scalar.hpp"
+#include "dualmotor/core/time.hpp"
 #include "dualmotor/core/validation.hpp"
 
 namespace dualmotor {
@@ -44,8 +45,8 @@ struct FallDetectorConfig {
 template <typename S = double>
 struct FallDetection {
   bool detected = false;   ///< true once a fall was detected (latched until reset())
-  S time = S(0);           ///< time of detection (debounce complete) [s]
-  S crossing_time = S(0);  ///< time of the first sample below -v_detect of that run [s]
+  Tick time = 0;           ///< time of detection (debounce complete) [us]
+  Tick crossing_time = 0;  ///< time of the first sample below -v_detect of that run [us]
   S speed = S(0);          ///< output speed at detection, < 0 (downward) [m/s]
   S height = S(0);         ///< output position x0 at detection [m]
 };
@@ -70,11 +71,11 @@ class FallDetector {
     det_ = FallDetection<S>{};
     count_ = 0;
     counted_time_ = S(0);
-    first_ = S(0);
+    first_ = 0;
   }
-  /// Processes one period: output speed `v0` [m/s], position `x0` [m], clock `time` [s], period
-  /// `dt` [s]. @return true when a fall is detected (this period or before). @rt_safe
-  bool step(S v0, S x0, S time, S dt) noexcept {
+  /// Processes one period: output speed `v0` [m/s], position `x0` [m], clock `time` [us],
+  /// period `dt` [s]. @return true when a fall is detected (this period or before). @rt_safe
+  bool step(S v0, S x0, Tick time, S dt) noexcept {
     if (det_.detected) return true;
     const S release = -(cfg_.v_detect - cfg_.hysteresis);
     if (is_finite(v0) && v0 <= -cfg_.v_detect) {
@@ -108,7 +109,7 @@ class FallDetector {
   FallDetection<S> det_{};
   int count_ = 0;
   S counted_time_ = S(0);
-  S first_ = S(0);
+  Tick first_ = 0;
 };
 
 /// Configuration of BrakeLaw.

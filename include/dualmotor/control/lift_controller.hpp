@@ -151,7 +151,7 @@ struct LiftStatus {
   bool mass_valid = false;                 ///< the mass is known
   MassSource mass_source = MassSource::kNone;  ///< where it comes from
   WeighingResult<S> weighing{};                ///< the weighing block's current result
-  S time = S(0);                               ///< measurement time of this period [s]
+  Tick time = 0;                               ///< measurement time of this period [us]
   S x0 = S(0);                                 ///< output position relative to reset [m]
   S v0 = S(0);                                 ///< output speed [m/s]
   S force_desired = S(0);                      ///< unloading force set-point in use (ramped) [N]
@@ -245,7 +245,7 @@ class LiftController {
     }
     have_ref_ = false;
     x0_ref_ = S(0);
-    last_force_stamp_ = S(0);
+    last_force_stamp_ = kNoStamp;
     have_force_stamp_ = false;
     dir_ = 0;
     engaging_ = false;
@@ -277,10 +277,8 @@ class LiftController {
     }
     const S x0 = x_abs - x0_ref_;
     fresh_ = !have_force_stamp_ || m.force_stamp != last_force_stamp_;
-    if (is_finite(m.force_stamp)) {
-      last_force_stamp_ = m.force_stamp;
-      have_force_stamp_ = true;
-    }
+    last_force_stamp_ = m.force_stamp;
+    have_force_stamp_ = true;
     st.v0 = v0;
     st.x0 = x0;
     st.force_measured = m.force;
@@ -522,7 +520,7 @@ class LiftController {
     ForceControlInput<S> in;
     in.force_desired = fd_;
     in.force_measured = m.force;
-    in.force_age = m.time - m.force_stamp;
+    in.force_age = m.force_stamp == kNoStamp ? S(1e6) : to_seconds<S>(m.time - m.force_stamp);
     in.force_new = fresh_;
     in.v0 = v0;
     in.w1 = m.w1;
@@ -631,7 +629,7 @@ class LiftController {
   LiftStatus<S> status_{};
   bool have_ref_ = false;
   S x0_ref_ = S(0);
-  S last_force_stamp_ = S(0);
+  Tick last_force_stamp_ = kNoStamp;
   bool have_force_stamp_ = false;
   bool fresh_ = false;
   int dir_ = 0;

@@ -110,8 +110,8 @@ constexpr const char* to_string(MeasurementField f) noexcept {
 struct SafetyFault {
   FaultCause cause = FaultCause::kNone;              ///< why
   MeasurementField field = MeasurementField::kNone;  ///< which measurement
-  double value = 0.0;        ///< offending value (speed [rad/s], force [N], time [s], ...)
-  double limit = 0.0;        ///< the limit (or, for kEncoderStale, the period count)
+  double value = 0.0;  ///< offending value (speed [rad/s], force [N], age or clock step [s], ...)
+  double limit = 0.0;  ///< the limit (or, for kEncoderStale, the period count)
   std::uint32_t faults = 0;  ///< FaultFlag bits (kDeviceFault)
 
   /// True when there is a fault.
@@ -141,13 +141,13 @@ struct SafetyFault {
                              "%.6g s)",
                              value, limit);
       case FaultCause::kEncoderStale:
-        return std::snprintf(buf, size, "encoder stamp %.6g s has not advanced for %.0f periods",
+        return std::snprintf(buf, size, "encoder sample %.6g s old: not advanced for %.0f periods",
                              value, limit);
       case FaultCause::kLoadCellStale:
         return std::snprintf(buf, size, "load-cell sample %.3f s old, older than %.3f s", value,
                              limit);
       case FaultCause::kClock:
-        return std::snprintf(buf, size, "clock inconsistent: %s = %.6g s vs %.6g s",
+        return std::snprintf(buf, size, "clock inconsistent: %s off by %.6g s (limit %.6g s)",
                              to_string(field), value, limit);
       case FaultCause::kDeviceFault:
         return std::snprintf(buf, size, "device fault bits 0x%02x reported",
@@ -202,15 +202,15 @@ struct SafetyConfig {
 
 /// Checks measurements every period and latches the first fault.
 ///
-/// Checks, in order (the first failing one is the period's cause): every field finite (time,
-/// theta1, theta2, w1, w2, encoder_stamp, force, force_stamp, dt); device fault bits; dt within
-/// [dt_min, dt_max]; time neither going backwards nor jumping ahead by more than
-/// max_time_jump, and no stamp more than clock_tolerance ahead of
-/// time; |w1|, |w2| within speed_factor x no-load speed; force within [-force_margin,
-/// force_max]; encoder_stamp advancing (stale after encoder_stale_periods repeats); load-cell
-/// age `time - force_stamp` <= load_cell_max_age (the load cell legitimately updates at only
-/// 10-80 Hz, so staleness is an age, not a repeated value).
-/// The latched fault is cleared only by request_reset() in a period whose check passed.
+/// Checks, in order (the first failing one is the period's cause): every value finite (theta1,
+/// theta2, w1, w2, force, dt); device fault bits; dt within [dt_min, dt_max]; time (integer
+/// ticks) neither going backwards nor jumping ahead by more than max_time_jump, an encoder
+/// stamp present and no stamp more than clock_tolerance ahead of time; |w1|, |w2| within
+/// speed_factor x no-load speed; force within [-force_margin, force_max]; encoder_stamp advancing
+/// (stale after encoder_stale_periods repeats); load-cell age `time - force_stamp` <=
+/// load_cell_max_age, no sample at all (kNoStamp) being stale (the load cell legitimately updates
+/// at only 10-80 Hz, so staleness is an age, not a repeated value). The latched fault is cleared
+/// only by request_reset() in a period whose check passed.
 template <typename S = double>
 class SafetyMonitor {
  public:
@@ -218,15 +218,18 @@ class SafetyMonitor {
   SafetyMonitor(const SafetyConfig<S>& cfg, const ActuatorParams<S>& p) noexcept
       : cfg_(cfg),
         w1_max_(cfg.speed_factor * p.em1.no_load_speed()),
-        w2_max_(cfg.speed_factor * p.em2.no_load_speed()) {}
+        w2_max_(cfg.speed_factor * p.em2.no_load_speed()),
+        max_jump_(to_ticks(cfg.max_time_jump)),
+        tolerance_(to_ticks(cfg.clock_tolerance)),
+        max_age_(to_ticks(cfg.load_cell_max_age)) {}
   /// Clears the latch and the history (power-up).
   void reset() noexcept {
     latched_ = SafetyFault{};
     current_ = SafetyFault{};
     have_time_ = false;
     have_enc_ = false;
-    last_time_ = S(0);
-    last_enc_ = S(0);
+    last_time_ = 0;
+    last_enc_ = 0;
     enc_repeats_ = 0;
   }
   /// Checks this period and latches the first fault; returns the latched fault. @rt_safe
@@ -271,27 +274,21 @@ class SafetyMonitor {
   SafetyFault check(const Measurements<S>& m, S dt) noexcept {
     using F = MeasurementField;
     // History first (so that staleness keeps being tracked while a fault is latched). The
-    // history follows the latest finite values, so a clock discontinuity (backwards, or a jump
-    // forward by more than max_time_jump) faults in the period it happens and healthy periods
-    // afterwards let a reset through (no permanent fault after one wild timestamp).
-    const bool time_back = have_time_ && is_finite(m.time) && m.time < last_time_;
-    const bool time_jump =
-        have_time_ && is_finite(m.time) && m.time > last_time_ + cfg_.max_time_jump;
-    const S prev_time = last_time_;
-    if (is_finite(m.time)) {
-      last_time_ = m.time;
-      have_time_ = true;
-    }
-    if (is_finite(m.encoder_stamp)) {
-      enc_repeats_ = (have_enc_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
-      last_enc_ = m.encoder_stamp;
-      have_enc_ = true;
-    }
+    // history follows the latest values, so a clock discontinuity (backwards, or a jump forward
+    // by more than max_time_jump) faults in the period it happens and healthy periods
+    // afterwards let a reset through (no permanent fault after one wild timestamp). All time
+    // arithmetic is on integer ticks; only differences reach the scalar type.
+    const Tick step = m.time - last_time_;
+    const bool time_back = have_time_ && step < 0;
+    const bool time_jump = have_time_ && step > max_jump_;
+    last_time_ = m.time;
+    have_time_ = true;
+    enc_repeats_ = (have_enc_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
+    last_enc_ = m.encoder_stamp;
+    have_enc_ = true;
 
-    const S vals[] = {m.time,          m.theta1, m.theta2,      m.w1, m.w2,
-                      m.encoder_stamp, m.force,  m.force_stamp, dt};
-    const F fields[] = {F::kTime,         F::kTheta1, F::kTheta2,     F::kW1, F::kW2,
-                        F::kEncoderStamp, F::kForce,  F::kForceStamp, F::kDt};
+    const S vals[] = {m.theta1, m.theta2, m.w1, m.w2, m.force, dt};
+    const F fields[] = {F::kTheta1, F::kTheta2, F::kW1, F::kW2, F::kForce, F::kDt};
     for (std::size_t i = 0; i < sizeof(vals) / sizeof(vals[0]); ++i) {
       if (!is_finite(vals[i])) return make(FaultCause::kNonFinite, fields[i], vals[i], S(0));
     }
@@ -303,12 +300,14 @@ class SafetyMonitor {
     }
     if (dt < cfg_.dt_min) return make(FaultCause::kDtOutOfRange, F::kDt, dt, cfg_.dt_min);
     if (dt > cfg_.dt_max) return make(FaultCause::kDtOutOfRange, F::kDt, dt, cfg_.dt_max);
-    if (time_back || time_jump) return make(FaultCause::kClock, F::kTime, m.time, prev_time);
-    if (m.encoder_stamp > m.time + cfg_.clock_tolerance) {
-      return make(FaultCause::kClock, F::kEncoderStamp, m.encoder_stamp, m.time);
+    if (time_back) return make_ticks(FaultCause::kClock, F::kTime, step, 0);
+    if (time_jump) return make_ticks(FaultCause::kClock, F::kTime, step, max_jump_);
+    if (m.encoder_stamp == kNoStamp || m.encoder_stamp - m.time > tolerance_) {
+      return make_ticks(FaultCause::kClock, F::kEncoderStamp, stamp_offset(m.encoder_stamp, m.time),
+                        tolerance_);
     }
-    if (m.force_stamp > m.time + cfg_.clock_tolerance) {
-      return make(FaultCause::kClock, F::kForceStamp, m.force_stamp, m.time);
+    if (m.force_stamp != kNoStamp && m.force_stamp - m.time > tolerance_) {
+      return make_ticks(FaultCause::kClock, F::kForceStamp, m.force_stamp - m.time, tolerance_);
     }
     if (std::abs(m.w1) > w1_max_) return make(FaultCause::kEm1Overspeed, F::kW1, m.w1, w1_max_);
     if (std::abs(m.w2) > w2_max_) return make(FaultCause::kEm2Overspeed, F::kW2, m.w2, w2_max_);
@@ -318,24 +317,46 @@ class SafetyMonitor {
     if (m.force > cfg_.force_max)
       return make(FaultCause::kForceHigh, F::kForce, m.force, cfg_.force_max);
     if (enc_repeats_ >= cfg_.encoder_stale_periods) {
-      return make(FaultCause::kEncoderStale, F::kEncoderStamp, m.encoder_stamp,
-                  static_cast<S>(enc_repeats_));
+      SafetyFault f =
+          make_ticks(FaultCause::kEncoderStale, F::kEncoderStamp, m.time - m.encoder_stamp, 0);
+      f.limit = static_cast<double>(enc_repeats_);
+      return f;
     }
-    const S age = m.time - m.force_stamp;
-    if (age > cfg_.load_cell_max_age) {
-      return make(FaultCause::kLoadCellStale, F::kForceStamp, age, cfg_.load_cell_max_age);
+    // No sample yet counts as infinitely old.
+    if (m.force_stamp == kNoStamp) {
+      SafetyFault f =
+          make(FaultCause::kLoadCellStale, F::kForceStamp, S(0), cfg_.load_cell_max_age);
+      f.value = 1e300;
+      return f;
+    }
+    const Tick age = m.time - m.force_stamp;
+    if (age > max_age_) {
+      return make_ticks(FaultCause::kLoadCellStale, F::kForceStamp, age, max_age_);
     }
     return SafetyFault{};
   }
 
+  static SafetyFault make_ticks(FaultCause c, MeasurementField f, Tick value, Tick limit) noexcept {
+    SafetyFault s;
+    s.cause = c;
+    s.field = f;
+    s.value = to_seconds<double>(value);
+    s.limit = to_seconds<double>(limit);
+    return s;
+  }
+  static Tick stamp_offset(Tick stamp, Tick time) noexcept {
+    return stamp == kNoStamp ? -time : stamp - time;
+  }
+
   SafetyConfig<S> cfg_;
   S w1_max_, w2_max_;
+  Tick max_jump_, tolerance_, max_age_;
   SafetyFault latched_{};
   SafetyFault current_{};
   bool have_time_ = false;
   bool have_enc_ = false;
-  S last_time_ = S(0);
-  S last_enc_ = S(0);
+  Tick last_time_ = 0;
+  Tick last_enc_ = 0;
   int enc_repeats_ = 0;
 };
 

@@ -1,21 +1,24 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 /// @file
-/// `Recorder<S>`: every signal of a simulated run in columns, reserved ahead (no allocation
-/// while recording). CSV output is in sim/recorder_io.hpp (non-real-time).
+/// `Recorder<S>`: every signal of a run in columns, reserved ahead (no allocation while
+/// recording). It records what any Actuator gives: the measurements the controller used, the
+/// command, the mode, extra controller signals, and the truth channel when the actuator is a
+/// simulator (NaN columns otherwise). CSV output is in sim/recorder_io.hpp (non-real-time).
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
-#include "dualmotor/sim/simulated_actuator.hpp"
+#include "dualmotor/actuator.hpp"
 
 namespace dualmotor::sim {
 
 /// The fixed columns of a Recorder (extra controller signals follow them).
 /// @ingroup sim
 enum RecorderColumn : std::size_t {
-  kColTime = 0,           ///< simulation time [s]
+  kColTime = 0,           ///< simulation time (truth), else seconds since the first row [s]
   kColMode,               ///< controller mode, as given by the caller [-]
   kColX0,                 ///< strap position at the drum [m]
   kColV0,                 ///< strap speed [m/s]
@@ -61,45 +64,65 @@ class Recorder {
     if (i < extra_) names_[i] = name;
   }
 
-  /// Appends one row: the actuator's true state and measurements, `mode`, and `n` extra
-  /// signals (missing ones are 0). @return false when full (the row is dropped). @rt_safe
-  bool record(const SimulatedActuator<S>& sim, int mode, const S* extra = nullptr,
-              std::size_t n = 0) noexcept {
+  /// Appends one row: the measurements `m` the controller used, the command `c` it wrote, the
+  /// plant's `truth` (nullptr: hardware, those columns are NaN), `mode`, and `n` extra signals.
+  /// @return false (and counts a dropped row) when the capacity is used up. @rt_safe
+  bool record(const Measurements<S>& m, const Command<S>& c, const ActuatorTruth* truth, int mode,
+              const S* extra = nullptr, std::size_t n = 0) noexcept {
     if (rows_ >= capacity_) {
       ++dropped_;
       return false;
     }
-    const Plant& p = sim.plant();
-    Measurements<S> m;
-    sim.measure(m);
-    const Command<S>& c = sim.last_command();
+    if (rows_ == 0) t0_ = m.time;
+    const S nan = std::numeric_limits<S>::quiet_NaN();
+    ActuatorTruth t;
+    if (truth != nullptr) t = *truth;
+    auto tr = [&](double v) { return truth != nullptr ? S(v) : nan; };
     S* row = &data_[rows_ * columns()];
-    row[kColTime] = S(p.time());
+    row[kColTime] = truth != nullptr ? S(t.time) : S(to_seconds<double>(m.time - t0_));
     row[kColMode] = S(mode);
-    row[kColX0] = S(p.x0());
-    row[kColV0] = S(p.v0());
-    row[kColW1] = S(p.w1());
-    row[kColW2] = S(p.w2());
-    row[kColEm1Contribution] = S(p.em1_contribution());
-    row[kColEm2Contribution] = S(p.em2_contribution());
-    row[kColTau1] = S(p.tau1());
-    row[kColTau2] = S(p.tau2());
+    row[kColX0] = tr(t.x0);
+    row[kColV0] = tr(t.v0);
+    row[kColW1] = tr(t.w1);
+    row[kColW2] = tr(t.w2);
+    row[kColEm1Contribution] = tr(t.em1_contribution);
+    row[kColEm2Contribution] = tr(t.em2_contribution);
+    row[kColTau1] = tr(t.tau1);
+    row[kColTau2] = tr(t.tau2);
     row[kColTau1Command] = c.em1_torque;
     row[kColW1Command] = c.em1_velocity;
     row[kColTau2Command] = c.em2_torque;
-    row[kColForceTrue] = S(p.strap_tension());
+    row[kColForceTrue] = tr(t.force);
     row[kColForceMeasured] = m.force;
     row[kColBrakeAngleCommand] = c.brake_angle;
-    row[kColBrakeAngle] = S(p.servo().angle());
-    row[kColBrakeTorque] = S(p.brake_torque());
-    row[kColBrakeStuck] = p.stuck() ? S(1) : S(0);
-    row[kColPatientY] = S(p.patient().y());
-    row[kColPatientYd] = S(p.patient().yd());
+    row[kColBrakeAngle] = tr(t.brake_angle);
+    row[kColBrakeTorque] = tr(t.brake_torque);
+    row[kColBrakeStuck] = truth != nullptr ? (t.brake_stuck ? S(1) : S(0)) : nan;
+    row[kColPatientY] = tr(t.patient_y);
+    row[kColPatientYd] = tr(t.patient_yd);
     for (std::size_t i = 0; i < extra_; ++i) {
       row[kColFixedCount + i] = (extra != nullptr && i < n) ? extra[i] : S(0);
     }
     ++rows_;
     return true;
+  }
+
+  /// Appends one row from `actuator` (its truth() when it has one), the measurements `m` and
+  /// command `c` of the period. @rt_safe
+  bool record(const Actuator<S>& actuator, const Measurements<S>& m, const Command<S>& c, int mode,
+              const S* extra = nullptr, std::size_t n = 0) noexcept {
+    ActuatorTruth t;
+    const bool has = actuator.truth(t);
+    return record(m, c, has ? &t : nullptr, mode, extra, n);
+  }
+
+  /// Appends one row from a simulated actuator: its current measurements, its last command and
+  /// its truth (tests and scripts that drive a SimulatedActuator by hand). @rt_safe
+  template <typename Sim>
+  bool record(const Sim& sim, int mode, const S* extra = nullptr, std::size_t n = 0) noexcept {
+    Measurements<S> m;
+    sim.measure(m);
+    return record(sim, m, sim.last_command(), mode, extra, n);
   }
 
   /// Forgets every row (keeps the storage). @rt_safe
@@ -150,6 +173,7 @@ class Recorder {
   std::vector<S> data_;
   std::array<const char*, kMaxExtra> names_{};
   std::size_t rows_ = 0;
+  Tick t0_ = 0;
   std::size_t dropped_ = 0;
 };
 

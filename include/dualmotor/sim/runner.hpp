@@ -1,19 +1,21 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 /// @file
-/// Closed-loop runner: a scenario's simulated lift (SimulatedActuator) driven by the real
-/// LiftController, the operator's schedule fed in as OperatorInput, every period recorded. One
-/// control period per step() call; allocation-free once constructed (the Recorder reserves
-/// ahead).
+/// Closed-loop runner: a scenario's simulated lift (SimulatedActuator + SimulatedClock) driven
+/// by the real LiftController through the one ControlLoop, the operator's schedule fed in as
+/// OperatorInput, every period recorded. One control period per step() call; allocation-free
+/// once constructed (the Recorder reserves ahead).
 ///
-///     read(measurements) -> LiftController::step(m, operator input, dt) -> write(command)
-///       -> advance(dt) (physics sub-steps) -> Recorder::record(...)
+///     ControlLoop::period: read(m) -> LiftTask: LiftController::step(m, schedule input, dt)
+///       -> write(command) -> record -> SimulatedClock::sleep_until (physics sub-steps)
 
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 
 #include "dualmotor/control/lift_controller.hpp"
+#include "dualmotor/control/lift_task.hpp"
+#include "dualmotor/loop.hpp"
 #include "dualmotor/sim/recorder.hpp"
 #include "dualmotor/sim/scenario.hpp"
 #include "dualmotor/sim/sim_params.hpp"
@@ -98,67 +100,42 @@ inline bool make_sim_config(const Scenario& s, const SimConfig& base, SimConfig&
 /// Reset. A request the controller refuses is not retried (see LiftStatus::refusal).
 /// @ingroup sim
 template <typename S = double>
-class ScenarioRunner {
+class ScenarioRunner final : private OperatorSource<S>, private LoopObserver<S> {
  public:
   /// Builds the lift for `s` (simulator from `sim`, controller from `lift`) and a recorder of
-  /// `record_capacity` rows (0: one per control period of the scenario, plus one).
+  /// `record_capacity` rows (0: one per control period of the scenario, plus one). The control
+  /// period is `1 / control_rate` rounded to whole microseconds.
   ScenarioRunner(const Scenario& s, const SimConfig& sim, const LiftConfig<S>& lift,
                  std::size_t record_capacity = 0)
       : scenario_(s),
         sim_(sim),
+        clock_(sim_),
         ctrl_(lift),
+        task_(ctrl_, this),
+        loop_(sim_, clock_, loop_config(s)),
         rec_(record_capacity > 0
                  ? record_capacity
                  : static_cast<std::size_t>(std::ceil(s.sim.duration * s.sim.control_rate)) + 1,
              kRunColumnCount) {
     for (std::size_t i = 0; i < kRunColumnCount; ++i) rec_.set_extra_name(i, kRunnerColumnNames[i]);
-    dt_ = S(1.0 / s.sim.control_rate);
+    dt_ = to_seconds<S>(loop_.config().period);
     steps_total_ = static_cast<long>(std::lround(s.sim.duration * s.sim.control_rate));
     // Power-up: the controller starts once every sensor has published a sample (a HX711-class
     // load cell needs up to one conversion period), with the lift in its initial state.
     Measurements<S> m;
     sim_.measure(m);
-    for (int k = 0; k < 1000 && !(m.force_stamp >= S(0)); ++k) {
-      sim_.advance(dt_);
+    for (int k = 0; k < 1000 && m.force_stamp == kNoStamp; ++k) {
+      sim_.advance_to(sim_.now() + loop_.config().period);
       sim_.measure(m);
       ++warmup_;
     }
+    loop_.start();
   }
 
   /// Runs one control period. @return false once the scenario's duration is reached. @rt_safe
   bool step() noexcept {
     if (steps_ + warmup_ >= steps_total_) return false;
-    schedule(sim_.time());
-    OperatorInput<S> op;
-    if (qn_ > 0) {
-      op.request = queue_[qhead_].request;
-      op.value = queue_[qhead_].value;
-      qhead_ = (qhead_ + 1) % kQueue;
-      --qn_;
-    }
-    op.jog = jog_;
-    Measurements<S> m;
-    sim_.read(m);
-    const Command<S> c = ctrl_.step(m, op, dt_);
-    sim_.write(c);
-    sim_.advance(dt_);
-    const LiftStatus<S>& st = ctrl_.status();
-    if (op.request != Request::kNone && !st.request_accepted) ++refusals_;
-    S extra[kRunColumnCount];
-    extra[kRunForceDesired] = st.force_desired;
-    extra[kRunForceTarget] = st.force_target;
-    extra[kRunFallPhase] = S(static_cast<int>(st.fall_phase));
-    extra[kRunVRef] = st.v_ref;
-    extra[kRunFrictionTorque] = st.em2_friction_torque;
-    extra[kRunFeedbackForce] = st.em2_feedback_force;
-    extra[kRunBrakeTorqueDesired] = st.brake_torque_desired;
-    extra[kRunBrakeAngleEstimate] = st.brake_angle_estimate;
-    extra[kRunV0Measured] = st.v0;
-    extra[kRunX0Measured] = st.x0;
-    extra[kRunMass] = st.patient_mass;
-    extra[kRunEngaging] = st.engaging ? S(1) : S(0);
-    extra[kRunSaturation] = S(static_cast<double>(st.saturation));
-    rec_.record(sim_, static_cast<int>(st.mode), extra, kRunColumnCount);
+    loop_.period(task_, this);
     ++steps_;
     return true;
   }
@@ -179,6 +156,7 @@ class ScenarioRunner {
   const SimulatedActuator<S>& actuator() const noexcept { return sim_; }  ///< the lift
   SimulatedActuator<S>& actuator() noexcept { return sim_; }  ///< the lift (fault injection)
   const LiftController<S>& controller() const noexcept { return ctrl_; }  ///< the controller
+  const ControlLoop<S>& loop() const noexcept { return loop_; }           ///< the loop
   const Scenario& scenario() const noexcept { return scenario_; }         ///< the scenario
   /// Requests the controller refused so far (each one counted once).
   int refusals() const noexcept { return refusals_; }
@@ -228,9 +206,54 @@ class ScenarioRunner {
     }
   }
 
+  static LoopConfig loop_config(const Scenario& s) noexcept {
+    LoopConfig c;
+    c.period = static_cast<Tick>(std::llround(1e6 / s.sim.control_rate));
+    return c;
+  }
+
+  // OperatorSource: the schedule's requests due at the period's start.
+  OperatorInput<S> next(const Measurements<S>& m) noexcept override {
+    (void)m;
+    schedule(sim_.time());
+    OperatorInput<S> op;
+    if (qn_ > 0) {
+      op.request = queue_[qhead_].request;
+      op.value = queue_[qhead_].value;
+      qhead_ = (qhead_ + 1) % kQueue;
+      --qn_;
+    }
+    op.jog = jog_;
+    return op;
+  }
+
+  // LoopObserver: the row of this period (the instant of its read).
+  void on_period(const PeriodRecord<S>& r, const Actuator<S>& a) noexcept override {
+    const LiftStatus<S>& st = ctrl_.status();
+    if (task_.last_input().request != Request::kNone && !st.request_accepted) ++refusals_;
+    S extra[kRunColumnCount];
+    extra[kRunForceDesired] = st.force_desired;
+    extra[kRunForceTarget] = st.force_target;
+    extra[kRunFallPhase] = S(static_cast<int>(st.fall_phase));
+    extra[kRunVRef] = st.v_ref;
+    extra[kRunFrictionTorque] = st.em2_friction_torque;
+    extra[kRunFeedbackForce] = st.em2_feedback_force;
+    extra[kRunBrakeTorqueDesired] = st.brake_torque_desired;
+    extra[kRunBrakeAngleEstimate] = st.brake_angle_estimate;
+    extra[kRunV0Measured] = st.v0;
+    extra[kRunX0Measured] = st.x0;
+    extra[kRunMass] = st.patient_mass;
+    extra[kRunEngaging] = st.engaging ? S(1) : S(0);
+    extra[kRunSaturation] = S(static_cast<double>(st.saturation));
+    rec_.record(a, r.m, r.command, static_cast<int>(st.mode), extra, kRunColumnCount);
+  }
+
   Scenario scenario_;
   SimulatedActuator<S> sim_;
+  SimulatedClock<S> clock_;
   LiftController<S> ctrl_;
+  LiftTask<S> task_;
+  ControlLoop<S> loop_;
   Recorder<S> rec_;
   S dt_ = S(0.004);
   long steps_ = 0;

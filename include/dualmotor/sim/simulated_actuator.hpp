@@ -9,6 +9,8 @@
 #include <limits>
 
 #include "dualmotor/actuator.hpp"
+#include "dualmotor/clock.hpp"
+#include "dualmotor/core/time.hpp"
 #include "dualmotor/sim/plant.hpp"
 #include "dualmotor/sim/sensors.hpp"
 
@@ -21,11 +23,16 @@ struct SimConfig {
   EncoderConfig encoder1{2000.0, 1000.0, 0.0, 0.0};  ///< EM1 (RE40: 500 CPT x4)
   EncoderConfig encoder2{8192.0, 1000.0, 0.0, 0.0};  ///< EM2 (AMT-class, 8192 counts/rev)
   LoadCellConfig load_cell{};                        ///< HX711-class strap load cell
-  std::uint64_t seed = 1;  ///< noise seed (same seed -> bit-identical run)
+  std::uint64_t seed = 1;     ///< noise seed (same seed -> bit-identical run)
+  Tick clock_offset = 0;      ///< controller clock at simulation time 0 [us] (uptime tests)
+  bool clock_wrap32 = false;  ///< stamps pass through a wrapping 32-bit microsecond counter
+                              ///< extended with TickExtender, as on a microcontroller
 
   /// Every invalid field.
   Validation validate() const noexcept {
     Validation v = plant.validate();
+    v.range("sim", "clock_offset", static_cast<double>(clock_offset), 0.0, 4.0e18, false, false,
+            "must lie in [0, 4e18] us");
     encoder1.validate(v, "sim.encoder1");
     encoder2.validate(v, "sim.encoder2");
     load_cell.validate(v, "sim.load_cell");
@@ -41,12 +48,16 @@ enum class SensorId : int {
   kLoadCell = 2,  ///< strap load cell
 };
 
-/// The simulated lift as an `Actuator<S>`.
+/// The simulated lift as an `Actuator<S>`. It is ready on construction (state kActive: a
+/// simulator has no devices to open); the lifecycle calls work as on hardware (deactivate()
+/// makes read()/write() return kNotOpen until activate()).
 ///
 /// `write()` stores the command (it acts from the next physics step; the servo angle enters
 /// its delay line), `advance(dt_control)` runs `round(dt_control / dt)` physics steps (at least
-/// one) and samples the sensors after each, `read()` returns what the sensors have published by
-/// now, each value with its own stamp. The physics is double precision whatever `S` is (see
+/// one) and samples the sensors after each (SimulatedClock::sleep_until() calls advance_to()),
+/// `read()` returns what the sensors have published by now, each value with its own integer
+/// stamp on the controller clock (`clock_offset` + simulation time, optionally through a
+/// wrapping 32-bit counter). The physics is double precision whatever `S` is (see
 /// docs/simulator.md); `S` is the controller's scalar.
 ///
 /// Fault hooks: `inject_faults()` (kFaultEm1Driver / kFaultEm2Driver also disable that driver's
@@ -67,8 +78,10 @@ class SimulatedActuator final : public Actuator<S> {
     reset();
   }
 
-  /// Back to t = 0 (same seed: the same run again); faults and sensor hooks cleared.
+  /// Back to t = 0 (same seed: the same run again); faults and sensor hooks cleared; kActive.
   void reset() noexcept {
+    this->force_state(LifecycleState::kActive);
+    ext_ = TickExtender(static_cast<std::uint32_t>(cfg_.clock_offset), cfg_.clock_offset);
     plant_.reset();
     enc1_.reset();
     enc2_.reset();
@@ -86,40 +99,75 @@ class SimulatedActuator final : public Actuator<S> {
     enc2_.update(0.0, cfg_.plant.dt, plant_.theta2());
   }
 
-  /// Fills `out` with the sensors' newest published samples. @rt_safe
-  IoStatus read(Measurements<S>& out) noexcept override {
-    measure(out);
-    return IoStatus::kOk;
-  }
-
-  /// Same as read() but const (for recorders and tests). @rt_safe
+  /// Same as read() but const and whatever the lifecycle state (recorders, tests). @rt_safe
   void measure(Measurements<S>& out) const noexcept {
     const double t = plant_.time();
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    out.time = S(t);
+    out.time = stamp(t);
     SensorSample s;
     if (enc1_.read(t, s)) {
       out.theta1 = S(nan_[0] ? nan : s.value);
       out.w1 = S(nan_[0] ? nan : s.rate);
-      out.encoder_stamp = S(s.stamp);
+      out.encoder_stamp = stamp(s.stamp);
     }
     if (enc2_.read(t, s)) {
       out.theta2 = S(nan_[1] ? nan : s.value);
       out.w2 = S(nan_[1] ? nan : s.rate);
-      if (S(s.stamp) < out.encoder_stamp) out.encoder_stamp = S(s.stamp);
+      const Tick k = stamp(s.stamp);
+      if (k < out.encoder_stamp) out.encoder_stamp = k;
     }
     if (cell_.read(t, s)) {
       out.force = S(nan_[2] ? nan : s.value);
-      out.force_stamp = S(s.stamp);
+      out.force_stamp = stamp(s.stamp);
     } else {
       out.force = S(nan_[2] ? nan : 0.0);
-      out.force_stamp = S(-1);  // nothing converted yet
+      out.force_stamp = kNoStamp;  // nothing converted yet
     }
     out.faults = faults();
   }
 
-  /// Sends `cmd` to the simulated drivers and servo. @rt_safe
-  IoStatus write(const Command<S>& cmd) noexcept override {
+  /// The controller clock at simulation time `t` [s]: `clock_offset + round(t * 1e6)` us, or
+  /// its image through a wrapping 32-bit counter and the TickExtender. @rt_safe
+  Tick stamp(double t) const noexcept {
+    const Tick k = cfg_.clock_offset + static_cast<Tick>(std::llround(t * 1e6));
+    if (!cfg_.clock_wrap32) return k;
+    return ext_.past(static_cast<std::uint32_t>(k));
+  }
+  /// The controller clock now [us] (SimulatedClock::now()). @rt_safe
+  Tick now() const noexcept { return stamp(plant_.time()); }
+
+  /// Runs the physics until the controller clock reaches `deadline` [us] (at least one physics
+  /// step when it lies ahead; nothing when it has passed). @rt_safe
+  void advance_to(Tick deadline) noexcept {
+    const Tick ahead = deadline - now();
+    if (ahead <= 0) return;
+    advance_steps(std::llround(static_cast<double>(ahead) * 1e-6 / cfg_.plant.dt));
+  }
+
+  /// The true state (simulator only). @rt_safe
+  bool truth(ActuatorTruth& out) const noexcept override {
+    const Plant& p = plant_;
+    out.time = p.time();
+    out.x0 = p.x0();
+    out.v0 = p.v0();
+    out.w1 = p.w1();
+    out.w2 = p.w2();
+    out.em1_contribution = p.em1_contribution();
+    out.em2_contribution = p.em2_contribution();
+    out.tau1 = p.tau1();
+    out.tau2 = p.tau2();
+    out.force = p.strap_tension();
+    out.brake_angle = p.servo().angle();
+    out.brake_torque = p.brake_torque();
+    out.brake_stuck = p.stuck();
+    out.patient_y = p.patient().y();
+    out.patient_yd = p.patient().yd();
+    return true;
+  }
+
+  /// Sends `cmd` to the simulated drivers and servo (whatever the lifecycle state; tests).
+  /// @rt_safe
+  void apply(const Command<S>& cmd) noexcept {
     last_ = cmd;
     PlantCommand c;
     c.em1_velocity_mode = cmd.em1_mode == Em1Mode::kVelocity;
@@ -128,7 +176,6 @@ class SimulatedActuator final : public Actuator<S> {
     c.em2_torque = static_cast<double>(cmd.em2_torque);
     c.brake_angle = static_cast<double>(cmd.brake_angle);
     plant_.set_command(c);
-    return IoStatus::kOk;
   }
 
   /// Faults currently reported (FaultFlag bits). @rt_safe
@@ -139,12 +186,7 @@ class SimulatedActuator final : public Actuator<S> {
   /// Runs the physics for one control period `dt_control` [s] with the last command. @rt_safe
   void advance(S dt_control) noexcept {
     const double ratio = static_cast<double>(dt_control) / cfg_.plant.dt;
-    long n = std::isfinite(ratio) ? std::lround(ratio) : 1;
-    if (n < 1) n = 1;
-    for (long k = 0; k < n; ++k) {
-      plant_.step();
-      sample_sensors();
-    }
+    advance_steps(std::isfinite(ratio) ? std::llround(ratio) : 1);
   }
 
   /// Adds fault bits (see the class comment for their effect). @rt_safe
@@ -177,7 +219,30 @@ class SimulatedActuator final : public Actuator<S> {
   const Command<S>& last_command() const noexcept { return last_; }  ///< last write()
   const SimConfig& config() const noexcept { return cfg_; }          ///< parameters
 
+ protected:
+  /// Fills `out` with the sensors' newest published samples. @rt_safe
+  IoStatus do_read(Measurements<S>& out) noexcept override {
+    measure(out);
+    return IoStatus::kOk;
+  }
+  /// Sends `cmd` to the simulated drivers and servo. @rt_safe
+  IoStatus do_write(const Command<S>& cmd) noexcept override {
+    apply(cmd);
+    return IoStatus::kOk;
+  }
+
  private:
+  void advance_steps(long long n) noexcept {
+    if (n < 1) n = 1;
+    for (long long k = 0; k < n; ++k) {
+      plant_.step();
+      sample_sensors();
+      if (cfg_.clock_wrap32) {
+        ext_.extend(static_cast<std::uint32_t>(
+            cfg_.clock_offset + static_cast<Tick>(std::llround(plant_.time() * 1e6))));
+      }
+    }
+  }
   void apply_power() noexcept {
     PlantPower p;
     p.em1 = powered_ && (injected_ & kFaultEm1Driver) == 0;
@@ -200,6 +265,28 @@ class SimulatedActuator final : public Actuator<S> {
   bool powered_ = true;
   bool nan_[3] = {false, false, false};
   Command<S> last_{};
+  TickExtender ext_{};
+};
+
+/// The simulated lift's clock: now() is its controller clock, sleep_until() runs its physics up
+/// to the deadline (so a ControlLoop over a SimulatedActuator runs as fast as the CPU allows, in
+/// lockstep with simulated time).
+/// @ingroup sim
+template <typename S = double>
+class SimulatedClock final : public Clock {
+ public:
+  /// The clock of `sim` (which outlives it).
+  explicit SimulatedClock(SimulatedActuator<S>& sim) noexcept : sim_(sim) {}
+  /// The simulated controller clock [us]. @rt_safe
+  Tick now() noexcept override { return sim_.now(); }
+  /// Advances the plant to `deadline`. @rt_safe
+  bool sleep_until(Tick deadline) noexcept override {
+    sim_.advance_to(deadline);
+    return true;
+  }
+
+ private:
+  SimulatedActuator<S>& sim_;
 };
 
 }  // namespace dualmotor::sim

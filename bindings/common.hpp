@@ -249,5 +249,7 @@ void bind_friction(py::module_& m);
 void bind_filters(py::module_& m);
 void bind_control(py::module_& m);
 void bind_sim(py::module_& m);
+void bind_campaign(py::module_& m);  ///< bindings/campaign.cpp: the Monte-Carlo campaign
+void bind_hw(py::module_& m);        ///< bindings/hw.cpp: device adapters, virtual prototype
 
 }  // namespace dualmotor::py_bindings

@@ -15,4 +15,6 @@ PYBIND11_MODULE(_dualmotor, m) {
   dualmotor::py_bindings::bind_filters(m);
   dualmotor::py_bindings::bind_control(m);
   dualmotor::py_bindings::bind_sim(m);
+  dualmotor::py_bindings::bind_campaign(m);
+  dualmotor::py_bindings::bind_hw(m);
 }

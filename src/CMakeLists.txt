@@ -35,11 +35,16 @@ if(NOT DUALMOTOR_BUILD_CLI)
   return()
 endif()
 find_package(CLI11 REQUIRED)
-add_executable(dualmotor_cli main.cpp)
+file(GLOB DUALMOTOR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(dualmotor_cli main.cpp ${DUALMOTOR_CLI_SOURCES})
 set_target_properties(dualmotor_cli PROPERTIES OUTPUT_NAME dualmotor)
 target_link_libraries(dualmotor_cli PRIVATE dualmotor::dualmotor dualmotor_sim dualmotor_dev_flags
                       nlohmann_json::nlohmann_json
                       CLI11::CLI11)
+target_include_directories(dualmotor_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(TARGET dualmotor_hw)
+  target_link_libraries(dualmotor_cli PRIVATE dualmotor_hw)
+endif()
 install(TARGETS dualmotor_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(DUALMOTOR_BUILD_TESTS)

@@ -10,9 +10,12 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <dualmotor/dualmotor.hpp>
 
+#include "cli/commands.hpp"
 #include "dualmotor_sim/experiments.hpp"
 #include "dualmotor_sim/identification.hpp"
 #include "dualmotor_sim/scenario_io.hpp"
@@ -496,8 +499,18 @@ int main(int argc, char** argv) {
   fall->add_option("--out", out, "Directory for every run's CSV log");
   fall->add_flag("--json", json_out, "Machine-readable output");
 
+  std::vector<std::pair<CLI::App*, dualmotor::cli::Runner>> extra;
+  auto add_extra = [&](dualmotor::cli::Runner r, const char* name) {
+    if (r) extra.emplace_back(app.get_subcommand(name), std::move(r));
+  };
+  add_extra(dualmotor::cli::add_virtual_prototype(app), "virtual-prototype");
+  add_extra(dualmotor::cli::add_campaign(app), "campaign");
+
   CLI11_PARSE(app, argc, argv);
   try {
+    for (auto& [cmd, run] : extra) {
+      if (cmd->parsed()) return run();
+    }
     if (caps->parsed()) return print_capabilities(json_out);
     if (scen->parsed()) return cmd_scenarios(json_out);
     if (ident->parsed()) return cmd_identify(json_out);

@@ -30,6 +30,12 @@ foreach(src IN LISTS DUALMOTOR_TEST_SOURCES)
   endif()
 endforeach()
 
+# Firmware tests (cross-compiled images run in QEMU; labelled "firmware", skipped where the
+# toolchain or QEMU is missing).
+if(EXISTS ${PROJECT_SOURCE_DIR}/firmware/tests.cmake)
+  include(${PROJECT_SOURCE_DIR}/firmware/tests.cmake)
+endif()
+
 # The core must compile without exceptions and RTTI, for float and double (firmware build).
 # Each area adds a translation unit under tests/noexcept/ that instantiates its blocks.
 file(GLOB DUALMOTOR_NOEXCEPT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/noexcept/*.cpp)

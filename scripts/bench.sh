@@ -50,11 +50,12 @@ if [ -z "${DUALMOTOR_BENCH_NO_CALLGRIND:-}" ] && command -v valgrind >/dev/null;
   done
 fi
 
-# The Python comparison (one run: every ratio from the same process).
+# The Python comparison: Pid, ForceController and one physics step, bindings vs pure Python,
+# and the whole scenario through the bindings (one run: every ratio from the same process).
 if [ -z "${DUALMOTOR_BENCH_NO_PYTHON:-}" ]; then
   echo "== python comparison" >&2
   PYTHONPATH=build/release/python "${pin[@]}" "$PY" bench/python/bench_python.py \
-    --out "$out/python.json" --repeat "${DUALMOTOR_BENCH_PY_REPEAT:-3}"
+    --out "$out/python.json" --repeat "${DUALMOTOR_BENCH_PY_REPEAT:-5}"
 fi
 uptime | sed 's/^/bench: load after: /' >&2
 echo "load average after the runs: $(cut -d' ' -f1-3 /proc/loadavg)" >>"$out/load.txt"

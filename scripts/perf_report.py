@@ -143,6 +143,74 @@ def callgrind_counts(out_path):
     return total, calls, incl
 
 
+PY_LABELS = {
+    "pid_binding": "Pid.step() through the bindings",
+    "pid_python": "Pid.step(), pure Python (dmref.Pid)",
+    "force_binding": "ForceController.step() through the bindings (b + c + e)",
+    "force_python": "ForceController.step(), pure Python (dmref.ForceController)",
+    "step_binding": "one physics step through the bindings: SimulatedActuator.advance(dt_physics)",
+    "step_python": "one physics step's mechanics, pure Python (dmref.Mechanics)",
+    "scenario_run": "whole scenario through the bindings: ScenarioRunner.run() (C++ loop)",
+}
+
+
+def python_section(p, runs):
+    """The "Python" section from bench_python.py's JSON (method 2: blocks, one physics step
+    and the whole scenario through the bindings) and, for the binding overhead, the C++
+    figures of the Google Benchmark suites (another run)."""
+    L = []
+    w = L.append
+    w("## Python")
+    w("")
+    if p.get("method") != 2:
+        w("python.json is from the previous method (whole-trial pure-Python transcription); "
+          "re-run bench/python/bench_python.py.")
+        w("")
+        return L
+    r, c = p["results"], p["context"]
+    w(f"bench/python/bench_python.py, one run ({c.get('cpu', '?')}, {c.get('cpus', '?')} CPUs; "
+      f"Python {c['python']}, load average at start "
+      f"{', '.join(f'{x:.2f}' for x in c['load_avg'])}), best of {c['repeat']} repetitions of "
+      f"{c['calls']} calls per block/step figure; the scenario is the {c['duration_s']:.0f} s "
+      f"complete trial at {c['control_rate_hz']:.0f} Hz / {c['physics_rate_hz']:.0f} Hz. The "
+      "pure-Python reference (bench/python/dmref.py) is limited to the blocks and the "
+      "physics step compared here; tests/python/test_bench_python_equivalence.py checks it "
+      "against the bindings to 1e-9 over seeded random cases. The pure-Python physics step is "
+      "the plant's mechanics only (strap, free velocity, brake stick/slip, positions) fed with "
+      "the drivers', friction lines' and servo's outputs recorded from the binding, while the "
+      "binding's step also runs those sub-models, the patient and the sensors: its ratio is a "
+      "lower bound.")
+    w("")
+    w("| what | per call | real-time factor |")
+    w("| --- | --- | --- |")
+    for k, label in PY_LABELS.items():
+        if k not in r:
+            continue
+        per = r[k]["per_call_ns"]
+        per_s = f"{per / 1e3:.2f} µs" if per >= 1e3 else f"{per:.0f} ns"
+        rt = p.get("real_time_factor", {}).get(k)
+        w(f"| {label} | {per_s} per {r[k]['per']} | {fmt(rt, 0) + '×' if rt else '-'} |")
+    w("")
+    w("| ratio | value |")
+    w("| --- | --- |")
+    for k, v in p["ratios"].items():
+        w(f"| {k} (same run) | {v:.2f} |")
+    for key, cname, label in (("pid_binding", "BM_Pid<double>", "Pid.step()"),
+                              ("step_binding", "BM_PlantStep", "physics step")):
+        agg = runs.get(cname)
+        if agg and key in r:
+            w(f"| {label}: binding / C++ ({cname}, bench suites, another run) | "
+              f"{r[key]['per_call_ns'] / ns(pick(agg)):.1f} |")
+    agg = runs.get("BM_CompleteTrial60s<double>/real_time")
+    if agg and "scenario_run" in r:
+        e = pick(agg)
+        cpp = ns(e, "real_time") / (c["duration_s"] * c["control_rate_hz"])
+        w(f"| scenario: ScenarioRunner.run() from Python / BM_CompleteTrial60s<double> "
+          f"(another run) | {r['scenario_run']['per_call_ns'] / cpp:.2f} |")
+    w("")
+    return L
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description="docs/performance.md from the benchmark JSON")
     ap.add_argument("--json", default="build/release/bench/json")
@@ -414,49 +482,7 @@ def main(argv=None):
     # ---- python ----
     pyj = os.path.join(a.json, "python.json")
     if os.path.exists(pyj):
-        p = load(pyj)
-        r = p["results"]
-        c = p["context"]
-        w("## Python")
-        w("")
-        w(f"bench/python/bench_python.py, one run (Python {c['python']}, load average at "
-          f"start {', '.join(f'{x:.2f}' for x in c['load_avg'])}), best of {c['repeat']} "
-          f"repetitions; the {c['duration_s']:.0f} s complete trial at "
-          f"{c['control_rate_hz']:.0f} Hz / {c['physics_rate_hz']:.0f} Hz. The pure-Python "
-          "reference (bench/python/dmref.py) is a transcription of the same controller and "
-          "simulator, tested to agree with the C++ to 1e-9 "
-          "(tests/python/test_bench_python_equivalence.py).")
-        w("")
-        w("| what | per control period | whole trial [s] | real-time factor |")
-        w("| --- | --- | --- | --- |")
-        labels = {
-            "binding_step": "LiftController.step() called from Python (bindings)",
-            "python_step": "the same step, pure Python",
-            "binding_run": "whole scenario through the bindings: ScenarioRunner.run() (C++ loop)",
-            "binding_loop": "whole scenario stepped from Python through the bindings",
-            "python_run": "whole scenario, pure Python (controller + simulator)",
-        }
-        for k in ("binding_step", "python_step", "binding_run", "binding_loop", "python_run"):
-            if k not in r:
-                continue
-            per = r[k]["per_period_ns"]
-            per_s = f"{per / 1e3:.2f} µs" if per >= 1e3 else f"{per:.0f} ns"
-            rt = p.get("real_time_factor", {}).get(k)
-            dur = r[k]["best_s"]
-            w(f"| {labels[k]} | {per_s} | {dur:.3f} | {fmt(rt, 1) + '×' if rt else '-'} |")
-        w("")
-        w("| ratio (same run) | value |")
-        w("| --- | --- |")
-        for k, v in p["ratios"].items():
-            w(f"| {k} | {v:.1f} |")
-        cstep = runs.get("BM_LiftStepReplay<double>")
-        if cstep and "binding_step" in r:
-            e = pick(cstep)
-            per_c = ns(e) / e["steps_per_pass"]
-            w(f"| binding_step / C++ step (C++ from bench_latency BM_LiftStepReplay, another "
-              f"run) | {r['binding_step']['per_period_ns'] / per_c:.1f} |")
-            w(f"| python_step / C++ step (idem) | {r['python_step']['per_period_ns'] / per_c:.0f} |")
-        w("")
+        L.extend(python_section(load(pyj), runs))
 
     # ---- targets ----
     w("## Targets (issue 6)")

@@ -1,24 +1,28 @@
 # SPDX-License-Identifier: MIT
-"""Python side of the benchmarks (issue 6), every figure measured in ONE run of this script:
+"""Python side of the benchmarks: the bindings against the small pure-Python reference
+(bench/python/dmref.py), every figure measured in ONE run of this script:
 
-1. ``binding_step``: one LiftController.step() called from Python through the bindings, over the
-   recorded inputs of the complete trial (Measurements/OperatorInput objects built beforehand;
-   only the call is timed);
-2. ``python_step``: the same step in the pure-Python reference (bench/python/dmref.py) on the
-   same inputs (tuples built beforehand);
-3. ``binding_loop``: the whole scenario stepped from Python through the bindings
-   (SimulatedActuator.read/write/advance + LiftController.step per period);
-4. ``binding_run``: the whole scenario through the bindings in one call, ScenarioRunner.run()
-   (the loop runs in C++, GIL released): the C++ speed seen from Python (the runner, with
-   its recorder, is built outside the timed region, as in the C++ benchmark);
-5. ``python_run``: the whole scenario in the pure-Python reference (controller + simulator;
-   built outside the timed region too). The binding loop (3) includes its set-up (a few ms).
+1. ``pid_binding`` / ``pid_python``: one Pid.step() through the bindings / in pure Python, over
+   the same seeded random measurements (the configuration of bench_blocks BM_Pid);
+2. ``force_binding`` / ``force_python``: one ForceController.step() (preset
+   FRICTION_OFFSET_DOB: friction compensation, EM1 offset, DOB) through the bindings / in pure
+   Python, over the same seeded random inputs (a fresh load-cell sample every 4th period);
+3. ``step_binding``: one physics step through the bindings, SimulatedActuator.advance(dt) with
+   dt = the physics step (Plant::step() with its drivers, LuGre lines, servo and patient, plus
+   the sensors), from the prototype's initial state with a constant command;
+   ``step_python``: the pure-Python step of the plant's mechanics (dmref.Mechanics: strap
+   tension, free velocity, brake stick/slip, positions), fed with the sub-models' torques
+   recorded from the binding run. It does less work than the C++ step, so step_python /
+   step_binding is a lower bound of what a pure-Python plant would cost;
+4. ``scenario_run``: the whole scenario through the bindings in one call, ScenarioRunner.run()
+   (the loop runs in C++, GIL released; the runner is built outside the timed region): the
+   built-in complete trial stretched to ``--duration`` seconds at 1 kHz control / 10 kHz
+   physics, its identified controller, DOB assistance.
 
-Ratios are computed between these figures of the same run. Each figure is the best (minimum)
-of ``--repeat`` repetitions (the least disturbed by other load on the machine), with the median
-also kept. The scenario is the built-in complete trial stretched to ``--duration`` seconds at
-1 kHz control / 10 kHz physics, its identified controller (lift_config_for with the prototype
-identification), DOB assistance. Writes JSON (``--out``).
+Inputs are built before the timed loops (binding objects for the bindings, floats/tuples for
+Python); only the calls are timed. Each figure is the best (minimum) of ``--repeat``
+repetitions (the least disturbed by other load), the median also kept. Ratios are between
+figures of this run. Writes JSON (``--out``).
 
 Usage: PYTHONPATH=build/<dir>/python python3 bench/python/bench_python.py --out FILE
 """
@@ -28,6 +32,7 @@ import argparse
 import json
 import os
 import platform
+import random
 import statistics
 import sys
 import time
@@ -38,260 +43,211 @@ import dmref  # noqa: E402
 import dualmotor as dm  # noqa: E402
 
 
-# ---- scenario, configurations and a recorded run (shared with the equivalence test) ----------
-def scenario(duration=60.0, control_rate=1000.0, physics_rate=10000.0, algorithm=None):
+def scenario(duration=60.0, control_rate=1000.0, physics_rate=10000.0):
     """The built-in complete trial stretched (or cut) to `duration` [s]."""
     s = dm.builtin_scenario("complete_trial")
     extra = duration - s.sim.duration
     if extra != 0:
-        # The last phase (the fall, then recovery and transfer) absorbs the change; events after
-        # the end are dropped (the 16 s version ends during the recovery).
+        # The last phase absorbs the change; events after the end are dropped.
         ph = s.phases
         ph[-1].duration = ph[-1].duration + extra
         s.phases = ph
         s.events = [e for e in s.events if e.time <= duration]
     sp = s.sim
-    sp.duration = duration
-    sp.control_rate = control_rate
-    sp.physics_rate = physics_rate
+    sp.duration, sp.control_rate, sp.physics_rate = duration, control_rate, physics_rate
     s.sim = sp
-    if algorithm is not None:
-        c = s.controller
-        c.algorithm = algorithm
-        s.controller = c
     s.check()
     return s
 
 
-def configs(s):
-    """(SimConfig, LiftConfig) of scenario `s`: the simulated prototype and the identified
-    controller, as run_trial uses them."""
-    sim = dm.make_sim_config(s, dm.prototype_sim_config(s.sim.seed))
-    lift = dm.lift_config_for(s, dm.prototype_identification())
-    return sim, lift
+def _cpu_name():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
 
 
-def as_dicts(sim, lift):
-    """Nested plain dicts for dmref (C++ field names) and the trajectory's knots."""
-    sd = sim.to_dict()
-    tr = sd["plant"]["trajectory"]
-    if not isinstance(tr, dict):
-        tr = tr.to_dict()
-    knots = list(zip(tr["t"], tr["y"], tr["v"]))
-    return sd, lift.to_dict(), knots
-
-
-def scenario_events(s):
-    """[(time, action, value)] with dmref's action numbers."""
-    names = {"ASSIST": dmref.ACT_ASSIST, "TRANSFER": dmref.ACT_TRANSFER, "MOVE": dmref.ACT_MOVE,
-             "STOP": dmref.ACT_STOP, "SET_MASS": dmref.ACT_SET_MASS, "RESET": dmref.ACT_RESET}
-    return [(e.time, names[e.action.name], e.value) for e in s.events]
-
-
-_REQ = None
-
-
-def _requests():
-    global _REQ
-    if _REQ is None:
-        R = dm.Request
-        _REQ = {dmref.REQ_NONE: R.NONE, dmref.REQ_STOP: R.STOP,
-                dmref.REQ_TO_ASSIST: R.SWITCH_TO_ASSISTANCE,
-                dmref.REQ_TO_TRANSFER: R.SWITCH_TO_TRANSFER,
-                dmref.REQ_SET_FORCE: R.SET_UNLOADING_FORCE, dmref.REQ_SET_MASS: R.SET_PATIENT_MASS,
-                dmref.REQ_RESET: R.RESET}
-    return _REQ
-
-
-class _Schedule:
-    """ScenarioRunner's operator schedule (requests queued, one per period; jog held)."""
-
-    def __init__(self, s, transfer_speed):
-        self.ev = scenario_events(s)
-        self.half = 0.5 / s.sim.control_rate
-        self.k = 0
-        self.queue = []
-        self.jog = 0.0
-        self.speed = transfer_speed
-
-    def next(self, t, mode_is_assistance):
-        while self.k < len(self.ev) and self.ev[self.k][0] <= t + self.half:
-            _, a, v = self.ev[self.k]
-            self.k += 1
-            if a == dmref.ACT_ASSIST:
-                self.queue.append((dmref.REQ_SET_FORCE, v))
-                if not mode_is_assistance:
-                    self.queue.append((dmref.REQ_TO_ASSIST, 0.0))
-            elif a == dmref.ACT_TRANSFER:
-                self.queue.append((dmref.REQ_TO_TRANSFER, 0.0))
-            elif a == dmref.ACT_MOVE:
-                self.jog = v / self.speed if self.speed > 0 else 0.0
-            elif a == dmref.ACT_STOP:
-                self.jog = 0.0
-                self.queue.append((dmref.REQ_STOP, 0.0))
-            elif a == dmref.ACT_SET_MASS:
-                self.queue.append((dmref.REQ_SET_MASS, v))
-            elif a == dmref.ACT_RESET:
-                self.queue.append((dmref.REQ_RESET, 0.0))
-        req, val = self.queue.pop(0) if self.queue else (dmref.REQ_NONE, 0.0)
-        return req, val, self.jog
-
-
-def m_tuple(m):
-    return (m.time, m.theta1, m.theta2, m.w1, m.w2, m.encoder_stamp, m.force, m.force_stamp,
-            int(m.faults))
-
-
-def c_tuple(c):
-    return (c.em1_velocity, c.em1_torque, c.em2_torque, c.brake_torque, c.brake_angle)
-
-
-def binding_loop(s, sim, lift, record=False):
-    """The scenario stepped from Python through the bindings, as ScenarioRunner does it.
-    With `record`, returns the per-period lists (m, (req, value, jog), command, true plant state
-    (x0, w1, w2, strap tension) after the period, mode after the step)."""
-    act = dm.SimulatedActuator(sim)
-    ctrl = dm.LiftController(lift)
-    dt = 1.0 / s.sim.control_rate
-    total = round(s.sim.duration * s.sim.control_rate)
-    m = act.read()
-    warm = 0
-    while warm < 1000 and not (m.force_stamp >= 0.0):
-        act.advance(dt)
-        m = act.read()
-        warm += 1
-    sched = _Schedule(s, lift.transfer_speed)
-    req_map = _requests()
-    op = dm.OperatorInput()
-    assist = dm.Mode.ASSISTANCE
-    rec = ([], [], [], [], []) if record else None
-    for _ in range(total - warm):
-        req, val, jog = sched.next(act.time, ctrl.status.mode == assist)
-        op.request = req_map[req]
-        op.value = val
-        op.jog = jog
-        m = act.read()
-        c = ctrl.step(m, op, dt)
-        act.write(c)
-        act.advance(dt)
-        if record:
-            rec[0].append(m_tuple(m))
-            rec[1].append((req, val, jog))
-            rec[2].append(c_tuple(c))
-            pl = act.plant
-            rec[3].append((pl.x0, pl.w1, pl.w2, pl.strap_tension))
-            rec[4].append(int(ctrl.status.mode))
-    return rec
-
-
-# ---- the benchmark --------------------------------------------------------------------------
 def _best(fn, repeat):
-    """Best and median time of `repeat` calls; a function that returns a number has timed
-    itself (to keep its set-up out of the measurement)."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        r = fn()
-        t1 = time.perf_counter()
-        times.append(r if isinstance(r, float) else t1 - t0)
+    """Best and median of `repeat` calls of `fn`, which returns its own timed duration [s]."""
+    times = [fn() for _ in range(repeat)]
     return min(times), statistics.median(times)
+
+
+def _timed(loop):
+    t0 = time.perf_counter()
+    loop()
+    return time.perf_counter() - t0
+
+
+# ---- the cases ------------------------------------------------------------------------------
+def pid_case(n, seed=5):
+    """BM_Pid's set-up: ForceControlConfig's PID (kp 0.3, ki 3, back-calculation) with
+    kd = 0.01, set-point 150 N, measurements uniform in [130, 170] N, dt = 1 ms."""
+    c = dm.ForceControlConfig.preset(dm.ForceAlgorithm.PID, dm.prototype_params()).pid
+    c.kd = 0.01
+    rng = random.Random(seed)
+    return c, [rng.uniform(130.0, 170.0) for _ in range(n)]
+
+
+def force_case(n, seed=6):
+    p = dm.prototype_params()
+    c = dm.ForceControlConfig.preset(dm.ForceAlgorithm.FRICTION_OFFSET_DOB, p)
+    rng = random.Random(seed)
+    xs = [(150.0, 150.0 + rng.gauss(0.0, 10.0), 0.0015, k % 4 == 0, rng.uniform(-0.2, 0.2),
+           rng.uniform(-600.0, 0.0), rng.uniform(-30.0, 30.0)) for k in range(n)]
+    return p, c, xs
+
+
+def step_case(n, seed=7):
+    """A prototype SimulatedActuator from its initial state, brake commanded open, constant
+    torques; records what the mechanics step takes from the sub-models."""
+    cfg = dm.prototype_sim_config(seed)
+    cmd = dm.Command()
+    cmd.em1_velocity, cmd.em2_torque, cmd.brake_angle = 100.0, 1.0, 0.0
+
+    def make():
+        a = dm.SimulatedActuator(cfg)
+        a.write(cmd)
+        return a
+
+    a = make()
+    pl = a.plant
+    dt = cfg.plant.dt
+    x0_ref, start = pl.x0, (pl.theta1, pl.theta2, pl.w1, pl.w2, pl.stuck)
+    rec, ys = [], []
+    for _ in range(n):
+        ys.append((pl.patient.y, pl.patient.yd))
+        a.advance(dt)
+        rec.append((pl.tau1, pl.tau2, pl.friction1, pl.friction2, pl.brake_capacity))
+    return cfg, make, dt, x0_ref, start, rec, ys
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--duration", type=float, default=60.0, help="trial length [s]")
-    ap.add_argument("--python-duration", type=float, default=None,
-                    help="trial length for the pure-Python whole run [s] (default: --duration)")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--n", type=int, default=100000, help="calls per block/step figure")
+    ap.add_argument("--duration", type=float, default=60.0, help="scenario length [s]")
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--out", default=None, help="JSON output file")
     a = ap.parse_args(argv)
+    n = a.n
 
+    # 1. Pid.
+    pc, ys = pid_case(n)
+    pd = pc.to_dict()
+
+    def pid_binding():
+        pid = dm.Pid(pc)
+        step = pid.step
+
+        def loop():
+            for y in ys:
+                step(150.0, y, 0.0, 0.001)
+        return _timed(loop)
+
+    def pid_python():
+        step = dmref.Pid(pd).step
+
+        def loop():
+            for y in ys:
+                step(150.0, y, 0.0, 0.001)
+        return _timed(loop)
+
+    # 2. ForceController.
+    params, fc, xs = force_case(n)
+    fd = fc.to_dict()
+    ins = []
+    for x in xs:
+        i = dm.ForceControlInput()
+        (i.force_desired, i.force_measured, i.force_age, i.force_new, i.v0, i.w1, i.w2) = x
+        ins.append(i)
+
+    def force_binding():
+        step = dm.ForceController(fc, params).step
+
+        def loop():
+            for i in ins:
+                step(i, 0.001)
+        return _timed(loop)
+
+    def force_python():
+        step = dmref.ForceController(fd, params.R1, params.R2, params.r).step
+
+        def loop():
+            for x in xs:
+                step(*x, 0.001)
+        return _timed(loop)
+
+    # 3. One physics step.
+    cfg, make, dt, x0_ref, start, rec, pys = step_case(n)
+    mech = dmref.Mechanics(cfg.to_dict()["plant"])
+
+    def step_binding():
+        adv = make().advance
+
+        def loop():
+            for _ in range(n):
+                adv(dt)
+        return _timed(loop)
+
+    def step_python():
+        x0, tension, step = mech.x0, mech.tension, mech.step
+
+        def loop():
+            th1, th2, w1, w2, stuck = start
+            for (t1, t2, f1, f2, cap), (y, yd) in zip(rec, pys):
+                ten = tension(x0(th1, th2, x0_ref), w1, w2, y, yd)
+                th1, th2, w1, w2, stuck, _ = step(th1, th2, w1, w2, stuck, ten, t1, t2, f1, f2,
+                                                  cap)
+        return _timed(loop)
+
+    # 4. The whole scenario through the bindings.
     s = scenario(a.duration)
-    sim, lift = configs(s)
-    sd, ld, knots = as_dicts(sim, lift)
-    dt = 1.0 / s.sim.control_rate
+    lift = dm.lift_config_for(s, dm.prototype_identification())
+    periods = round(s.sim.duration * s.sim.control_rate)
 
-    # Recorded inputs (one closed-loop run through the bindings).
-    ms, ops, cmds, _, _ = binding_loop(s, sim, lift, record=True)
-    n = len(ms)
-    req_map = _requests()
-    bm, bo = [], []
-    for m, (req, val, jog) in zip(ms, ops):
-        mm = dm.Measurements()
-        (mm.time, mm.theta1, mm.theta2, mm.w1, mm.w2, mm.encoder_stamp, mm.force,
-         mm.force_stamp, mm.faults) = m
-        o = dm.OperatorInput()
-        o.request, o.value, o.jog = req_map[req], val, jog
-        bm.append(mm)
-        bo.append(o)
-
-    def binding_steps():
-        c = dm.LiftController(lift)
-        step = c.step
-        for k in range(n):
-            step(bm[k], bo[k], dt)
-
-    def python_steps():
-        c = dmref.LiftController(ld)
-        step = c.step
-        for k in range(n):
-            req, val, jog = ops[k]
-            step(ms[k], req, val, jog, dt)
-
-    def binding_run():
+    def scenario_run():
         r = dm.ScenarioRunner(s, dm.prototype_sim_config(s.sim.seed), lift)  # not timed
         t0 = time.perf_counter()
         r.run()
         return time.perf_counter() - t0
 
-    def binding_loop_run():
-        binding_loop(s, sim, lift)
-
-    sp = s
-    if a.python_duration is not None and a.python_duration != a.duration:
-        sp = scenario(a.python_duration)
-    spd, _ = configs(sp)
-    sdp, _, knotsp = as_dicts(spd, lift)
-
-    def python_run():
-        r = dmref.ScenarioRunner(scenario_events(sp), sp.sim.duration, sp.sim.control_rate, sdp,
-                                 knotsp, ld)  # not timed (includes the power-up wait)
-        t0 = time.perf_counter()
-        r.run()
-        return time.perf_counter() - t0
-
     res = {}
-    for name, fn, steps in (("binding_step", binding_steps, n), ("python_step", python_steps, n),
-                            ("binding_run", binding_run, n),
-                            ("binding_loop", binding_loop_run, n),
-                            ("python_run", python_run,
-                             round(sp.sim.duration * sp.sim.control_rate))):
-        best, med = _best(fn, a.repeat if name != "python_run" else max(1, a.repeat - 1))
-        res[name] = {"best_s": best, "median_s": med, "periods": steps,
-                     "per_period_ns": best / steps * 1e9}
-        print(f"{name:14s} best {best:9.4f} s  median {med:9.4f} s  "
-              f"{best / steps * 1e9:12.1f} ns/period", file=sys.stderr)
-    per = {k: v["per_period_ns"] for k, v in res.items()}
+    for name, fn, calls, unit in (("pid_binding", pid_binding, n, "step"),
+                                  ("pid_python", pid_python, n, "step"),
+                                  ("force_binding", force_binding, n, "step"),
+                                  ("force_python", force_python, n, "step"),
+                                  ("step_binding", step_binding, n, "physics step"),
+                                  ("step_python", step_python, n, "physics step"),
+                                  ("scenario_run", scenario_run, periods, "control period")):
+        best, med = _best(fn, a.repeat)
+        res[name] = {"best_s": best, "median_s": med, "calls": calls, "per": unit,
+                     "per_call_ns": best / calls * 1e9}
+        print(f"{name:14s} best {best:8.4f} s  median {med:8.4f} s  "
+              f"{best / calls * 1e9:10.1f} ns/{unit}", file=sys.stderr)
+    per = {k: v["per_call_ns"] for k, v in res.items()}
     ratios = {
-        "python_step / binding_step": per["python_step"] / per["binding_step"],
-        "binding_loop / binding_run": per["binding_loop"] / per["binding_run"],
-        "python_run / binding_run": per["python_run"] / per["binding_run"],
-        "python_run / binding_loop": per["python_run"] / per["binding_loop"],
+        "pid_python / pid_binding": per["pid_python"] / per["pid_binding"],
+        "force_python / force_binding": per["force_python"] / per["force_binding"],
+        "step_python / step_binding": per["step_python"] / per["step_binding"],
     }
     for k, v in ratios.items():
-        print(f"{k:28s} {v:10.1f}", file=sys.stderr)
+        print(f"{k:30s} {v:8.2f}", file=sys.stderr)
     out = {
-        "context": {"python": sys.version.split()[0], "implementation": platform.python_implementation(),
-                    "machine": platform.machine(), "load_avg": os.getloadavg(),
-                    "repeat": a.repeat, "duration_s": a.duration,
-                    "python_run_duration_s": sp.sim.duration,
-                    "control_rate_hz": s.sim.control_rate, "physics_rate_hz": s.sim.physics_rate,
+        "method": 2,
+        "context": {"python": sys.version.split()[0],
+                    "implementation": platform.python_implementation(),
+                    "machine": platform.machine(), "cpu": _cpu_name(), "cpus": os.cpu_count(),
+                    "load_avg": os.getloadavg(), "repeat": a.repeat, "calls": n,
+                    "duration_s": s.sim.duration, "control_rate_hz": s.sim.control_rate,
+                    "physics_rate_hz": s.sim.physics_rate,
                     "scenario": "complete_trial (stretched)", "algorithm": "dob"},
         "results": res,
         "ratios": ratios,
-        "real_time_factor": {k: (sp.sim.duration if k == "python_run" else s.sim.duration) /
-                             res[k]["best_s"] for k in ("binding_run", "binding_loop",
-                                                        "python_run")},
+        "real_time_factor": {"scenario_run": s.sim.duration / res["scenario_run"]["best_s"]},
     }
     if a.out:
         with open(a.out, "w") as f:

@@ -1,3 +1,5 @@
+# NOTE (temporary): other engineers share this tree. Build only in build/hwvp; commit only your own
+# files with `git add <paths>` (never -A/-a/stash/reset). See the note at the top of docs/hardware.md.
 # SPDX-License-Identifier: MIT
 # dualmotor_hw: the POSIX platform layer (termios serial, monotonic clock, real-time helpers,
 # pseudo-terminals) and the virtual prototype's device emulators. The device drivers themselves
@@ -7,7 +9,9 @@ add_library(dualmotor_hw STATIC
   monotonic_clock.cpp
   realtime.cpp
   pty.cpp
-  virtual/odrive_emulator.cpp)
+  loop_runner.cpp
+  virtual/odrive_emulator.cpp
+  virtual/virtual_prototype.cpp)
 target_include_directories(dualmotor_hw PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 find_package(Threads REQUIRED)
 target_link_libraries(dualmotor_hw

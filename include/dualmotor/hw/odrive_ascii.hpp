@@ -683,11 +683,34 @@ struct AxisState {
   std::uint32_t consecutive_errors = 0;  ///< failed periods in a row (0 after a good one)
   std::uint32_t total_errors = 0;        ///< failed periods since open()
   std::uint32_t retries = 0;             ///< missing replies tolerated by the retry policy
+  std::uint32_t axis_error = 0;          ///< last `axis<N>.error` read with Request::kAxisError
+  Tick error_stamp = kNoStamp;           ///< when axis_error was requested (kNoStamp: never)
   Error last_error = Error::kNone;       ///< the most recent error
 
   /// Back to the initial values.
   void reset() noexcept { *this = AxisState{}; }
 };
+
+/// What a period asks each axis for (one reply line per axis either way).
+enum class Request : std::uint8_t {
+  kFeedback = 0,   ///< `f <axis>`: position and velocity
+  kAxisError = 1,  ///< `r axis<N>.error`: the axis error bits (feedback held for one period)
+};
+
+/// Per-period options of OdriveAsciiDriver::send().
+struct SendOptions {
+  bool feed = true;  ///< send `c` (and `u`): sets the torque, feeds the watchdog
+  Request request = Request::kFeedback;  ///< what to ask each axis for
+};
+
+/// Worst-case bytes of the period that asks for the axis error instead of the feedback:
+/// `c <axis> <torque>` + `r axis<N>.error` per axis, and its reply (a 9-character value).
+inline void error_query_bytes(const ProtocolConfig& cfg, std::uint32_t& tx,
+                              std::uint32_t& rx) noexcept {
+  const std::uint32_t cs = cfg.checksum ? 4u : 0u;
+  tx = worst_command_bytes(cfg, false) - (3u + cs + 1u) + 13u + cs + 1u;  // "r axis0.error\n"
+  rx = static_cast<std::uint32_t>(kPropertyReplyChars) + cs + 2u;
+}
 
 /// Split-phase ODrive driver over a ByteStream: period k sends `c`, `f` (and `u`) for every
 /// axis; period k+1 reads and parses the replies, then sends again. Keeps per-axis state and
@@ -778,24 +801,44 @@ class OdriveAsciiDriver {
   }
   /// True between open() and close().
   bool is_open() const noexcept { return open_; }
+  /// True when a send() awaits its receive().
+  bool pending() const noexcept { return pending_; }
 
   /// Period k: discards stale input, then sends `c <axis> <torque[i]>`, `f <axis>` (and `u`)
   /// for every configured axis, all queued by `deadline`. A refused torque sends nothing.
   /// `now` stamps the feedback requested here. @rt_safe
   Result send(const std::array<float, kMaxAxes>& torque, Tick now, Tick deadline) noexcept {
+    return send(torque, now, deadline, SendOptions{});
+  }
+
+  /// send() with options: `opt.feed` false sends only the requests (no `c`, no `u`: the
+  /// watchdog is not fed and the torque set-point stays); `opt.request` kAxisError asks
+  /// `r axis<N>.error` instead of `f` (and never sends `u`, to stay within the link budget),
+  /// whose reply receive() stores in AxisState::axis_error. @rt_safe
+  Result send(const std::array<float, kMaxAxes>& torque, Tick now, Tick deadline,
+              const SendOptions& opt) noexcept {
     if (!open_) return make_error(Error::kNotOpen, "send() before open()");
     std::uint8_t buf[kMaxAxes * 3 * kMaxCommandLine];
     std::size_t n = 0;
     Tick stamp_offset[kMaxAxes] = {};
     for (std::size_t i = 0; i < cfg_.axis_count; ++i) {
       Line l;
-      Result r = format_torque(cfg_.protocol, cfg_.axes[i], torque[i], l);
-      if (!r.ok()) return r;
-      append(buf, n, l);
-      format_feedback_request(cfg_.protocol, cfg_.axes[i], l);
+      if (opt.feed) {
+        Result r = format_torque(cfg_.protocol, cfg_.axes[i], torque[i], l);
+        if (!r.ok()) return r;
+        append(buf, n, l);
+      }
+      if (opt.request == Request::kAxisError) {
+        char prop[16] = {'a', 'x', 'i', 's', '0', '.', 'e', 'r', 'r', 'o', 'r', '\0'};
+        prop[4] = static_cast<char>('0' + cfg_.axes[i]);
+        Result r = format_read(cfg_.protocol, prop, l);
+        if (!r.ok()) return r;
+      } else {
+        format_feedback_request(cfg_.protocol, cfg_.axes[i], l);
+      }
       append(buf, n, l);
       stamp_offset[i] = byte_time(static_cast<std::uint32_t>(n), cfg_.baud);
-      if (cfg_.explicit_feed) {
+      if (opt.feed && cfg_.explicit_feed && opt.request == Request::kFeedback) {
         format_watchdog_feed(cfg_.protocol, cfg_.axes[i], l);
         append(buf, n, l);
       }
@@ -811,6 +854,7 @@ class OdriveAsciiDriver {
     }
     for (std::size_t i = 0; i < cfg_.axis_count; ++i) request_stamp_[i] = now + stamp_offset[i];
     pending_ = true;
+    pending_request_ = opt.request;
     return Result::success();
   }
 
@@ -850,6 +894,21 @@ class OdriveAsciiDriver {
       Result r;
       if (overflow && end >= n) {
         r = make_error(Error::kOverlong, "more reply bytes than expected", rx + pos, len);
+      } else if (pending_request_ == Request::kAxisError) {
+        float v = 0.0f;
+        bool cut = false;
+        r = parse_property(cfg_.protocol, rx + pos, len, v, cut);
+        if (r.ok() && !(v >= 0.0f && v <= 4294967040.0f &&
+                        v == static_cast<float>(static_cast<std::uint32_t>(v)))) {
+          r = make_error(Error::kGarbled, "axis error is not an unsigned integer", rx + pos, len);
+        }
+        if (r.ok()) {
+          AxisState& a = axes_[i];
+          a.axis_error = static_cast<std::uint32_t>(v);
+          a.error_stamp = request_stamp_[i];
+          a.fresh = false;  // the feedback is held for this period (not an error)
+          a.consecutive_errors = 0;
+        }
       } else {
         Feedback fb;
         r = parse_feedback(cfg_.protocol, rx + pos, len, fb);
@@ -998,6 +1057,7 @@ class OdriveAsciiDriver {
   bool configured_ = false;
   bool open_ = false;
   bool pending_ = false;
+  Request pending_request_ = Request::kFeedback;
   std::array<AxisState, kMaxAxes> axes_{};
   std::array<Tick, kMaxAxes> request_stamp_{};
 };

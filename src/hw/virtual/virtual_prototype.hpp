@@ -1,0 +1,300 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+/// @file
+/// The virtual prototype: the lift controller drives `hw::PrototypeActuator` over the real
+/// device protocols, against simulated devices backed by one `sim::SimulatedActuator`:
+///
+///     ControlLoop -> PrototypeActuator --PosixSerial--> pty slave ==== pty master
+///                      |  (ODrive ASCII, real bytes)                 -> OdriveEmulator
+///                      |-- ESCON PWM / enable / ready  (in-process fakes)   |  c -> EM2 torque
+///                      |-- servo PWM                                        |  f <- theta2, w2
+///                      |-- HX711 source, quadrature counters              SimulatedActuator
+///
+/// One process, one thread, deterministic: the device side runs only inside the lockstep
+/// clock's sleep_until() (and inside host reads that wait), where it reads every byte the host
+/// wrote from the pty master, lets the emulator answer, applies the devices' outputs to the
+/// simulator, advances the physics to the deadline and writes the replies due by then, waiting
+/// (in real time, bounded) until they are readable on the slave. Host only (POSIX, double).
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dualmotor/clock.hpp"
+#include "dualmotor/control/lift_controller.hpp"
+#include "dualmotor/hw/fakes.hpp"
+#include "dualmotor/hw/prototype_actuator.hpp"
+#include "dualmotor/platform/linux/posix_serial.hpp"
+#include "dualmotor/platform/linux/pty.hpp"
+#include "dualmotor/platform/linux/realtime.hpp"
+#include "dualmotor/sim/scenario.hpp"
+#include "dualmotor/sim/simulated_actuator.hpp"
+#include "virtual/odrive_emulator.hpp"
+
+namespace dualmotor::hw::vp {
+
+/// Host-side settings of the virtual prototype for a controller configuration: the prototype
+/// actuator's defaults with the servo calibrated over the controller's brake range, the safe
+/// angle = the brake's closed angle, and short configuration waits (the emulator answers at
+/// once). `period` is the control period [us].
+PrototypeConfig default_prototype_config(const LiftConfig<double>& lift, Tick period);
+
+/// The simulated devices behind the host's drivers.
+class SimDevices {
+ public:
+  /// Devices on `sim` (outlives them); the host's settings `host` give the PWM scalings.
+  SimDevices(sim::SimulatedActuator<double>& sim, const PrototypeConfig& host);
+  SimDevices(const SimDevices&) = delete;
+  SimDevices& operator=(const SimDevices&) = delete;
+
+  /// Opens the pseudo-terminal.
+  Status open();
+  /// The pty slave path (the host's serial port).
+  const char* tty() const noexcept { return pty_.slave_path(); }
+  /// The device side at `now`: host bytes to the emulator, outputs to the simulator, replies
+  /// due by `now` back to the host. @return false when bytes did not cross the pty in time.
+  bool service(Tick now) noexcept;
+  /// Services, advances the physics to `deadline`, services again.
+  void advance_to(Tick deadline) noexcept;
+  /// The host wrote `n` bytes to the tty (LockstepStream calls this).
+  void host_wrote(std::size_t n) noexcept { host_written_ += n; }
+
+  /// The host-facing pins (for PrototypeDevices).
+  PrototypeDevices devices(ByteStream& odrive_stream) noexcept;
+
+  /// The ODrive emulator (fault hooks: unplugged, garbage, reply delay, drops, axis errors).
+  emu::OdriveEmulator& odrive() noexcept { return emu_; }
+  /// ESCON ready output (false: the drive reports a fault and disables its bridge).
+  void set_escon_ready(bool r) noexcept { escon_ready_.set_level(r); }
+  /// Load cell stuck at its last conversion (still "ready" at 80 SPS).
+  void set_load_cell_stuck(bool s) noexcept;
+  /// Load cell silent (DOUT stays high: not ready).
+  void set_load_cell_silent(bool s) noexcept { cell_.silent = s; }
+
+  /// First time the emulated EM2 axis was seen disarmed after being armed [us] (kNoStamp).
+  Tick em2_disarmed_at() const noexcept { return disarmed_at_; }
+  /// Bytes host -> device and device -> host so far.
+  std::uint64_t bytes_to_device() const noexcept { return host_read_; }
+  /// See bytes_to_device().
+  std::uint64_t bytes_to_host() const noexcept { return device_written_; }
+  /// Times the pty did not deliver in time (should stay 0).
+  std::uint64_t pty_stalls() const noexcept { return stalls_; }
+
+ private:
+  // The HX711 fed by the simulator's load cell (new conversion = new simulator sample).
+  struct SimHx711 final : public Hx711Source {
+    SimHx711(sim::SimulatedActuator<double>& s, const Hx711Calibration& c) : sim(s), cal(c) {}
+    Status ready(bool& is_ready) noexcept override;
+    Status read(int pulses, std::uint32_t& raw24) noexcept override;
+    sim::SimulatedActuator<double>& sim;
+    Hx711Calibration cal;
+    Tick last_stamp = kNoStamp;
+    std::uint32_t last_raw = 0;
+    bool stuck = false;
+    bool silent = false;
+  };
+  // A quadrature counter latched from the simulator's true motor angle.
+  struct SimCounter final : public QuadratureCounter {
+    SimCounter(sim::SimulatedActuator<double>& s, int m, double cpr)
+        : sim(s), motor(m), counts_per_rev(cpr) {}
+    Status read(std::uint32_t& count, Tick& stamp) noexcept override;
+    sim::SimulatedActuator<double>& sim;
+    int motor;
+    double counts_per_rev;
+  };
+
+  bool exchange_in(Tick now) noexcept;
+  bool exchange_out(Tick now) noexcept;
+  void apply_outputs() noexcept;
+
+  sim::SimulatedActuator<double>& sim_;
+  PrototypeConfig host_;
+  platform::PtyPair pty_;
+  emu::OdriveEmulator emu_;
+  FakePwm escon_pwm_;
+  FakeDigitalOut escon_enable_;
+  FakeDigitalIn escon_ready_;
+  FakePwm servo_pwm_;
+  SimHx711 cell_;
+  SimCounter enc1_;
+  SimCounter enc2_;
+  std::uint64_t host_written_ = 0;
+  std::uint64_t host_read_ = 0;
+  std::uint64_t device_written_ = 0;
+  std::uint64_t stalls_ = 0;
+  std::uint32_t bridges_off_ = kFaultNone;
+  bool was_armed_ = false;
+  Tick disarmed_at_ = kNoStamp;
+};
+
+/// The virtual prototype's clock: the simulator's controller clock; sleep_until() runs the
+/// device side and the physics up to the deadline.
+class LockstepClock final : public Clock {
+ public:
+  /// The clock of `sim` with devices `dev` (both outlive it).
+  LockstepClock(sim::SimulatedActuator<double>& sim, SimDevices& dev) noexcept
+      : sim_(sim), dev_(dev) {}
+  Tick now() noexcept override { return sim_.now(); }
+  bool sleep_until(Tick deadline) noexcept override {
+    dev_.advance_to(deadline);
+    return true;
+  }
+
+ private:
+  sim::SimulatedActuator<double>& sim_;
+  SimDevices& dev_;
+};
+
+/// The host's serial port in lockstep: a PosixSerial on the pty slave whose waits run the
+/// device side (a read that has to wait advances the lockstep clock in small steps up to its
+/// deadline, like the real device would answer meanwhile). Bytes are real tty bytes.
+class LockstepStream final : public ByteStream {
+ public:
+  /// Wraps `port` (opened on the pty slave), serviced by `dev` on `clock`.
+  LockstepStream(platform::PosixSerial& port, SimDevices& dev, LockstepClock& clock) noexcept
+      : port_(port), dev_(dev), clock_(clock) {}
+  Status open() noexcept override { return port_.open(); }
+  void close() noexcept override { port_.close(); }
+  bool is_open() const noexcept override { return port_.is_open(); }
+  Status write(const std::uint8_t* data, std::size_t n, Tick deadline,
+               std::size_t* written = nullptr) noexcept override;
+  Status read(std::uint8_t* data, std::size_t cap, std::size_t& got,
+              Tick deadline) noexcept override;
+  void flush_input() noexcept override { port_.flush_input(); }
+
+ private:
+  platform::PosixSerial& port_;
+  SimDevices& dev_;
+  LockstepClock& clock_;
+};
+
+/// One control period of a run, for comparisons (the simulator's truth at the read).
+struct TrialRow {
+  double t = 0;              ///< simulation time [s]
+  int mode = 0;              ///< Mode of the controller after the period
+  double force_true = 0;     ///< true strap tension [N]
+  double force_meas = 0;     ///< load-cell value the controller saw [N]
+  double force_desired = 0;  ///< unloading set-point in use [N]
+  double patient_y = 0;      ///< patient centre-of-mass height [m]
+  double x0 = 0;             ///< strap position at the drum [m]
+  double brake_cmd = 0;      ///< servo angle commanded [rad]
+  double brake_torque = 0;   ///< brake torque applied [N m]
+  std::uint32_t faults = 0;  ///< measurement fault bits the controller saw
+};
+
+/// A run's log and summary.
+struct TrialLog {
+  std::vector<TrialRow> rows;         ///< one per control period
+  bool fault = false;                 ///< the controller entered Fault
+  std::string fault_message;          ///< its formatted cause
+  std::string actuator_error;         ///< PrototypeActuator error cause ("" when none)
+  double first_fault_time = -1;       ///< first period in Fault [s] (-1: none)
+  platform::JitterStats<> lateness;   ///< loop-clock lateness per period [us]
+  platform::JitterStats<> wall;       ///< real time spent per period (read..write) [us]
+  double wall_time = 0;               ///< real time of the whole run [s]
+  long periods = 0;                   ///< control periods run
+  std::uint64_t bytes_to_device = 0;  ///< UART bytes host -> ODrive
+  std::uint64_t bytes_to_host = 0;    ///< UART bytes ODrive -> host
+};
+
+/// A mode switch.
+struct ModeSwitch {
+  int mode = 0;  ///< the new mode
+  double t = 0;  ///< when [s]
+};
+/// The mode switches of a log (the first row's mode at its time included).
+std::vector<ModeSwitch> mode_switches(const TrialLog& log);
+/// Fall stopping distance of a log: patient height at the first FallArrest period minus the
+/// lowest height while in FallArrest [m] (-1 when there was no arrest).
+double fall_distance(const TrialLog& log);
+
+/// Virtual prototype vs direct simulation.
+struct Comparison {
+  bool same_modes = false;        ///< same sequence of modes
+  double max_switch_dt = 0;       ///< largest |switch time difference| [s]
+  double force_rms = 0;           ///< RMS true-tension difference in Assistance (both) [N]
+  double force_max = 0;           ///< largest such difference [N]
+  long force_samples = 0;         ///< periods compared
+  double fall_distance_vp = -1;   ///< stopping distance, virtual prototype [m]
+  double fall_distance_sim = -1;  ///< stopping distance, direct simulation [m]
+};
+/// Compares two logs, aligned by simulation time (nearest row).
+Comparison compare(const TrialLog& vp, const TrialLog& direct);
+
+/// Options of a run.
+struct RunOptions {
+  double duration = -1;                       ///< simulated time [s] (< 0: the scenario's)
+  bool checksum = false;                      ///< ODrive checksums on (the link budget must fit)
+  std::uint32_t baud = 115200;                ///< UART rate [bit/s]
+  Em2Source em2_source = Em2Source::kOdrive;  ///< EM2 feedback source
+};
+
+/// A fault injected at a simulation time.
+enum class InjectedFault : std::uint8_t {
+  kNone = 0,
+  kUnplugged,      ///< ODrive cable cut: no input, no replies
+  kGarbage,        ///< stray bytes before every reply
+  kBadChecksum,    ///< every command line arrives with a bad checksum (dropped: silence)
+  kLateReplies,    ///< replies 1.5 periods late
+  kWatchdog,       ///< the ODrive's watchdog expires (the host's feeds stop arriving)
+  kAxisError,      ///< ODrive axis error mid-motion
+  kEsconNotReady,  ///< the ESCON drops its ready output
+  kLoadCellStuck,  ///< the HX711 repeats its conversion
+};
+
+/// The whole virtual prototype on one scenario: simulator, devices, lockstep clock, serial
+/// port, PrototypeActuator, LiftController, ControlLoop, operator schedule, log.
+class VirtualPrototype {
+ public:
+  /// Builds everything for `s` (simulator `sim`, controller `lift`), not yet configured.
+  VirtualPrototype(const sim::Scenario& s, const sim::SimConfig& sim,
+                   const LiftConfig<double>& lift, const RunOptions& opt = RunOptions{});
+  ~VirtualPrototype();
+  VirtualPrototype(const VirtualPrototype&) = delete;
+  VirtualPrototype& operator=(const VirtualPrototype&) = delete;
+
+  /// Opens the pty, configures and activates the actuator. @return false with error().
+  bool start();
+  /// Injects `f` at simulation time `t` [s] (one fault per run).
+  void inject_at(InjectedFault f, double t) noexcept {
+    fault_ = f;
+    fault_time_ = t;
+  }
+  /// Runs to the end (start() first). @return the log.
+  const TrialLog& run();
+  /// One period. @return false at the end.
+  bool step();
+
+  /// Why start() failed.
+  const std::string& error() const noexcept { return error_; }
+  /// The log so far.
+  const TrialLog& log() const noexcept { return log_; }
+  /// The host-side actuator.
+  const PrototypeActuator<double>& actuator() const;
+  /// The simulator.
+  const sim::SimulatedActuator<double>& simulator() const;
+  /// The device side.
+  SimDevices& devices();
+  /// The controller.
+  const LiftController<double>& controller() const;
+  /// The pty path the host talks to.
+  std::string tty() const;
+  /// Time of the injected fault on the controller clock [us] (kNoStamp before).
+  Tick fault_injected_at() const noexcept { return injected_at_; }
+
+ private:
+  struct Impl;
+  Impl* impl_;
+  TrialLog log_;
+  std::string error_;
+  InjectedFault fault_ = InjectedFault::kNone;
+  double fault_time_ = 0;
+  Tick injected_at_ = kNoStamp;
+};
+
+/// The same scenario run directly (ScenarioRunner over SimulatedActuator), logged the same way.
+TrialLog run_direct(const sim::Scenario& s, const sim::SimConfig& sim,
+                    const LiftConfig<double>& lift, double duration = -1);
+
+}  // namespace dualmotor::hw::vp

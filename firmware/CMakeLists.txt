@@ -3,6 +3,8 @@
 # cmake/arm-none-eabi.cmake; scripts/firmware.sh does everything).
 #   bench    QEMU mps2-an386: LiftController<float> on an in-image scenario, instruction counts,
 #            semihosting output and exit status (a test image; CTest runs it in QEMU)
+#   pil      QEMU mps2-an386: the processor-in-the-loop image (ControlLoop + LiftTask +
+#            LiftController over the frame link on UART0; the host side is src/pil)
 #   stm32f4  STM32F405/407 register-level board layer and control loop (built, not run)
 cmake_minimum_required(VERSION 3.20)
 project(dualmotor_firmware LANGUAGES C CXX ASM)
@@ -56,6 +58,10 @@ if(DUALMOTOR_FW_TEST_IMAGES)
   set_tests_properties(firmware.bench.qemu PROPERTIES TIMEOUT 120 LABELS firmware
                        ENVIRONMENT "QEMU=${DUALMOTOR_FW_QEMU}"
                        FAIL_REGULAR_EXPRESSION "FATAL|bench: FAIL")
+  # Processor in the loop: the host program (src/pil, main build) runs it against the simulator.
+  dualmotor_fw_image(pil mps2_an386 mps2_an386.ld
+                     ${FW_ROOT}/apps/pil/main.cpp ${FW_ROOT}/board/mps2_an386/vectors.cpp
+                     ${FW_ROOT}/board/mps2_an386/cmsdk_uart.cpp)
 endif()
 
 dualmotor_fw_image(stm32f4 stm32f4 stm32f405.ld

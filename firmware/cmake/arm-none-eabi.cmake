@@ -18,7 +18,7 @@ set(DUALMOTOR_FW_CPU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-ab
 set(CMAKE_C_FLAGS_INIT "${DUALMOTOR_FW_CPU_FLAGS} -ffunction-sections -fdata-sections")
 set(CMAKE_CXX_FLAGS_INIT
     "${DUALMOTOR_FW_CPU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti \
--fno-threadsafe-statics -fno-math-errno -Wdouble-promotion -DNDEBUG -g")
+-fno-threadsafe-statics -fno-math-errno -ffp-contract=off -Wdouble-promotion -DNDEBUG -g")
 set(CMAKE_ASM_FLAGS_INIT "${DUALMOTOR_FW_CPU_FLAGS} -x assembler-with-cpp")
 set(CMAKE_C_FLAGS_RELEASE_INIT "-Os -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELEASE_INIT "-Os -DNDEBUG")

@@ -16,6 +16,7 @@ void SysTickClock::start(std::uint32_t core_hz) noexcept {
   // SysTick at the lowest priority: the UART interrupts may preempt it.
   cm4::reg(cm4::kScbShpr3) = (cm4::reg(cm4::kScbShpr3) & 0x00FFFFFFu) | (0xF0u << 24);
   cm4::reg(cm4::kSysTickCsr) = cm4::kCsrEnable | cm4::kCsrTickInt | cm4::kCsrClkSource;
+  last_us_ = 0u;
   ext_ = TickExtender(raw_us(), 0);
 }
 
@@ -36,7 +37,14 @@ std::uint32_t SysTickClock::raw_us() noexcept {
     m = ms_;
     v = cm4::reg(cm4::kSysTickCvr);
   } while (m != ms_);
-  return m * 1000u + (reload_ - v) / ticks_per_us_;
+  const std::uint32_t us = m * 1000u + (reload_ - v) / ticks_per_us_;
+  // The counter reloads before its interrupt counts the millisecond (the handler may be held off
+  // by a higher-priority interrupt, and QEMU without -icount delivers it late). The sum then
+  // steps back by up to 1 ms, which TickExtender would take for a 32-bit wrap (+71.6 min): hold
+  // the last value until the interrupt catches up.
+  if (us - last_us_ > 0x80000000u) return last_us_;
+  last_us_ = us;
+  return us;
 }
 
 bool SysTickClock::sleep_until(Tick deadline) noexcept {

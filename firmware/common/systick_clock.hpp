@@ -25,7 +25,8 @@ class SysTickClock final : public Clock {
   Tick now() noexcept override { return ext_.extend(raw_us()); }
   /// Busy-waits (wfi between SysTick interrupts) until now() >= `deadline`. Always true.
   bool sleep_until(Tick deadline) noexcept override;
-  /// The wrapping 32-bit microsecond count (wraps every 71.6 min).
+  /// The wrapping 32-bit microsecond count (wraps every 71.6 min; never steps back while the
+  /// millisecond interrupt is pending).
   std::uint32_t raw_us() noexcept;
   /// The wrapping 32-bit count of SysTick clock ticks since start() (processor clock).
   std::uint32_t counts() noexcept;
@@ -38,6 +39,7 @@ class SysTickClock final : public Clock {
   static inline volatile std::uint32_t ms_ = 0;
   std::uint32_t reload_ = 0;
   std::uint32_t ticks_per_us_ = 1;
+  std::uint32_t last_us_ = 0;
   TickExtender ext_{};
 };
 

@@ -14,12 +14,13 @@
 /// |------|------------|-----------------------------------------------|-------|
 /// | 0x01 | host -> MCU | SensorInput: Measurements<float> + operator  | 57    |
 /// | 0x02 | MCU -> host | ControlOutput: Command<float> + status       | 29    |
+/// | 0x03 | host -> MCU | EndOfRun: the host's number of SensorInputs  | 4     |
 ///
 /// SensorInput body: time:i64, theta1:f32, theta2:f32, w1:f32, w2:f32, encoder_stamp:i64,
 /// force:f32, force_stamp:i64, faults:u32, request:u8, value:f32, jog:f32.
 /// ControlOutput body: em1_mode:u8, em1_velocity:f32, em1_torque:f32, em2_torque:f32,
 /// brake_torque:f32, brake_angle:f32, mode:u8, fault_cause:u8, fall_phase:u8, flags:u8,
-/// saturation:u32.
+/// saturation:u32. EndOfRun body: periods:u32.
 ///
 /// Each sender numbers its frames 0, 1, 2, ... (mod 2^16); the receiver reports a gap as
 /// DecodeStatus::kOutOfSequence but still delivers the frame and follows the new number.
@@ -46,6 +47,7 @@ static_assert(std::numeric_limits<float>::is_iec559 && sizeof(float) == 4,
 enum class MessageType : std::uint8_t {
   kSensorInput = 0x01,    ///< host -> MCU: measurements and operator input (SensorInput)
   kControlOutput = 0x02,  ///< MCU -> host: command and controller status (ControlOutput)
+  kEndOfRun = 0x03,       ///< host -> MCU: the run is over (EndOfRun)
 };
 
 /// Bytes of the payload header (type, sequence number).
@@ -56,6 +58,8 @@ inline constexpr std::size_t kCrcSize = 2;
 inline constexpr std::size_t kSensorInputSize = 57;
 /// Body size of a kControlOutput frame.
 inline constexpr std::size_t kControlOutputSize = 29;
+/// Body size of a kEndOfRun frame.
+inline constexpr std::size_t kEndOfRunSize = 4;
 /// Largest body of any message type (decoder buffer size).
 inline constexpr std::size_t kMaxBodySize = 64;
 /// Largest payload (header + body + CRC) before COBS.
@@ -70,6 +74,8 @@ constexpr std::size_t body_size(MessageType t) noexcept {
       return kSensorInputSize;
     case MessageType::kControlOutput:
       return kControlOutputSize;
+    case MessageType::kEndOfRun:
+      return kEndOfRunSize;
   }
   return 0;
 }
@@ -111,6 +117,12 @@ struct ControllerStatus {
 struct ControlOutput {
   Command<float> command{};   ///< the command sent to the drivers
   ControllerStatus status{};  ///< what the controller did
+};
+
+/// Host -> MCU, once at the end of a processor-in-the-loop run: the image stops its loop,
+/// reports and exits.
+struct EndOfRun {
+  std::uint32_t periods = 0;  ///< SensorInput frames the host sent in the run [-]
 };
 
 /// A decoded frame: type, sequence number and body bytes (not yet interpreted).
@@ -218,6 +230,12 @@ inline void write_body(const ControlOutput& c, std::uint8_t* out) noexcept {
   w.u32(c.status.saturation);
 }
 
+/// Writes the EndOfRun body (kEndOfRunSize bytes) to `out`. @rt_safe
+inline void write_body(const EndOfRun& e, std::uint8_t* out) noexcept {
+  detail::Writer w(out);
+  w.u32(e.periods);
+}
+
 /// Encodes a frame of type `type`, number `seq` and body `body` (`n` bytes) into `out`
 /// (capacity `cap`, kMaxFrameSize is always enough): COBS of header, body and CRC, then 0x00.
 /// @return bytes written, or 0 when `n` > kMaxBodySize or `cap` is too small. @rt_safe
@@ -255,6 +273,15 @@ inline std::size_t encode(const ControlOutput& c, std::uint16_t seq, std::uint8_
   std::array<std::uint8_t, kControlOutputSize> b{};
   write_body(c, b.data());
   return encode_frame(MessageType::kControlOutput, seq, b.data(), b.size(), out, cap);
+}
+
+/// Encodes `e` as a kEndOfRun frame numbered `seq` into `out` (capacity `cap`).
+/// @return bytes written (0: `cap` too small). @rt_safe
+inline std::size_t encode(const EndOfRun& e, std::uint16_t seq, std::uint8_t* out,
+                          std::size_t cap) noexcept {
+  std::array<std::uint8_t, kEndOfRunSize> b{};
+  write_body(e, b.data());
+  return encode_frame(MessageType::kEndOfRun, seq, b.data(), b.size(), out, cap);
 }
 
 /// Interprets `f` as a SensorInput. @return false when `f` is of another type or size.
@@ -296,6 +323,14 @@ inline bool decode(const Frame& f, ControlOutput& c) noexcept {
   c.status.fall_phase = r.u8();
   c.status.flags = r.u8();
   c.status.saturation = r.u32();
+  return true;
+}
+
+/// Interprets `f` as an EndOfRun. @return false when `f` is of another type or size. @rt_safe
+inline bool decode(const Frame& f, EndOfRun& e) noexcept {
+  if (f.type != MessageType::kEndOfRun || f.size != kEndOfRunSize) return false;
+  detail::Reader r(f.body.data());
+  e.periods = r.u32();
   return true;
 }
 
@@ -444,8 +479,8 @@ class FrameDecoder {
 /// Numbers and encodes outgoing frames (one encoder per direction and sender).
 class FrameEncoder {
  public:
-  /// Encodes `msg` (SensorInput or ControlOutput) with the next sequence number into `out`
-  /// (capacity `cap`). @return bytes written (0: `cap` too small; the number is not used up).
+  /// Encodes `msg` (SensorInput, ControlOutput or EndOfRun) with the next sequence number into
+  /// `out` (capacity `cap`). @return bytes written (0: `cap` too small; the number is not used up).
   /// @rt_safe
   template <typename Message>
   std::size_t encode(const Message& msg, std::uint8_t* out, std::size_t cap) noexcept {

@@ -63,6 +63,7 @@ enum class Error : std::uint8_t {
   kRefused = 14,         ///< a command refused before formatting (non-finite, out of range)
   kTransport = 15,       ///< the ByteStream failed (its message is kept)
   kNotOpen = 16,         ///< the driver or its stream is not open
+  kLateReply = 17,       ///< bytes arrived in a period that asked for nothing (a late reply)
 };
 
 /// Name of an Error ("no_reply", "garbled", ...).
@@ -102,6 +103,8 @@ constexpr const char* to_string(Error e) noexcept {
       return "transport";
     case Error::kNotOpen:
       return "not_open";
+    case Error::kLateReply:
+      return "late_reply";
   }
   return "?";
 }
@@ -695,6 +698,8 @@ struct AxisState {
 enum class Request : std::uint8_t {
   kFeedback = 0,   ///< `f <axis>`: position and velocity
   kAxisError = 1,  ///< `r axis<N>.error`: the axis error bits (feedback held for one period)
+  kNone = 2,       ///< no request: the next receive() expects silence (after a missing reply,
+                   ///< so that a late reply cannot pass for the answer to a newer request)
 };
 
 /// Per-period options of OdriveAsciiDriver::send().
@@ -828,7 +833,9 @@ class OdriveAsciiDriver {
         if (!r.ok()) return r;
         append(buf, n, l);
       }
-      if (opt.request == Request::kAxisError) {
+      if (opt.request == Request::kNone) {
+        continue;
+      } else if (opt.request == Request::kAxisError) {
         char prop[16] = {'a', 'x', 'i', 's', '0', '.', 'e', 'r', 'r', 'o', 'r', '\0'};
         prop[4] = static_cast<char>('0' + cfg_.axes[i]);
         Result r = format_read(cfg_.protocol, prop, l);
@@ -868,6 +875,17 @@ class OdriveAsciiDriver {
     std::uint8_t rx[kRxBuffer];
     std::size_t n = 0;
     bool overflow = false;
+    if (pending_request_ == Request::kNone) {
+      // Nothing was asked: any byte now is a reply that came after its period.
+      std::size_t got = 0;
+      const Status s = stream_.read(rx, sizeof rx, got, deadline);
+      if (s.ok() && got == 0) return Result::success();
+      Result r = s.ok() ? make_error(Error::kLateReply, "reply after its period", rx, got)
+                        : Result{Error::kTransport, s};
+      for (std::size_t i = 0; i < cfg_.axis_count; ++i) fail(axes_[i], r.error);
+      stream_.flush_input();
+      return r;
+    }
     while (count_lines(rx, n) < cfg_.axis_count) {
       if (n == sizeof rx) {
         overflow = true;
@@ -885,6 +903,8 @@ class OdriveAsciiDriver {
       if (got == 0) break;
       n += got;
     }
+    std::uint32_t streak[kMaxAxes] = {};
+    for (std::size_t i = 0; i < cfg_.axis_count; ++i) streak[i] = axes_[i].consecutive_errors;
     Result first;
     std::size_t pos = 0;
     for (std::size_t i = 0; i < cfg_.axis_count; ++i) {
@@ -934,7 +954,12 @@ class OdriveAsciiDriver {
       }
     }
     if (first.ok() && pos < n) {
+      // Stray bytes: the replies cannot be trusted either (noise, a late or foreign reply).
       first = make_error(Error::kGarbled, "stray bytes after the replies", rx + pos, n - pos);
+      for (std::size_t i = 0; i < cfg_.axis_count; ++i) {
+        if (axes_[i].fresh) axes_[i].consecutive_errors = streak[i];
+        fail(axes_[i], first.error);
+      }
     }
     return first;
   }

@@ -184,6 +184,7 @@ struct PrototypeStats {
   std::uint64_t sanitized = 0;       ///< non-finite set-points replaced by safe values
   std::uint64_t clamped = 0;         ///< set-points clamped to a device range
   std::uint64_t unfed_periods = 0;   ///< periods in which the ODrive watchdog was not fed
+  std::uint64_t late_replies = 0;    ///< replies that came in a period that asked for nothing
   odrive::Error last_odrive_error = odrive::Error::kNone;  ///< the most recent ODrive error
 };
 
@@ -322,6 +323,7 @@ class PrototypeActuator final : public Actuator<S> {
       return refuse(IoStatus::kError, r.status, "ODrive UART write failed", kFaultCommLost);
     period_ = 0;
     last_request_ = odrive::Request::kFeedback;
+    resync_ = false;
     unfed_ = false;
     return IoStatus::kOk;
   }
@@ -356,13 +358,20 @@ class PrototypeActuator final : public Actuator<S> {
         message_ = r.status;
         st = to_code(r.error) == Code::kTimeout ? IoStatus::kTimeout : IoStatus::kError;
         latch(kFaultCommLost, now);
+        if (r.error == odrive::Error::kLateReply) ++stats_.late_replies;
+        // After a missing reply the next period asks nothing: a late one shows up as such.
+        if (r.error == odrive::Error::kNoReply || r.error == odrive::Error::kNoLineEnd)
+          resync_ = true;
         if (a.consecutive_errors >= cfg_.comm_error_periods) {
           pending_error_ =
-              r.error == odrive::Error::kNoReply || r.error == odrive::Error::kNoLineEnd
-                  ? "ODrive stopped answering (UART cut, unplugged or replies late)"
-                  : "ODrive replies unusable (garbled, bad checksum or device error)";
+              stats_.late_replies > 0 ? "ODrive replies too late for the control period"
+              : r.error == odrive::Error::kNoReply || r.error == odrive::Error::kNoLineEnd
+                  ? "ODrive stopped answering (UART cut, unplugged or bad checksums)"
+                  : "ODrive replies unusable (garbled bytes or device error strings)";
           pending_status_ = st;
         }
+      } else if (last_request_ != odrive::Request::kNone && !a.fresh && a.consecutive_errors > 0) {
+        resync_ = true;  // a tolerated missing reply: ask nothing next period
       } else if (last_request_ == odrive::Request::kAxisError) {
         ++stats_.status_queries;
         if (a.axis_error != 0u) {
@@ -446,6 +455,8 @@ class PrototypeActuator final : public Actuator<S> {
     ++period_;
     opt.request =
         period_ % cfg_.status_every == 0 ? odrive::Request::kAxisError : odrive::Request::kFeedback;
+    if (resync_) opt.request = odrive::Request::kNone;
+    resync_ = false;
     last_request_ = opt.request;
     const odrive::Result r =
         odrive_.send({{healthy ? tau : 0.0f, 0.0f}}, now, now + cfg_.tx_budget, opt);
@@ -570,6 +581,7 @@ class PrototypeActuator final : public Actuator<S> {
   IoStatus pending_status_ = IoStatus::kError;
   std::uint64_t period_ = 0;
   odrive::Request last_request_ = odrive::Request::kFeedback;
+  bool resync_ = false;
   bool unfed_ = false;
   float vbus_ = 0.0f;
   std::int32_t last_raw_ = 0;

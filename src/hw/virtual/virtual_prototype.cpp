@@ -184,7 +184,8 @@ void SimDevices::apply_outputs() noexcept {
   escon_ready_.get(ready);
   ready = ready == host_.escon.ready_active_high;
   const bool em1_on = enabled && ready && escon_pwm_.is_open();
-  const float duty = std::round(escon_pwm_.duty() * 1000.0f) / 1000.0f;
+  const float duty =
+      quantize_duty_ ? std::round(escon_pwm_.duty() * 1000.0f) / 1000.0f : escon_pwm_.duty();
   c.em1_mode = Em1Mode::kVelocity;
   c.em1_velocity = em1_on ? static_cast<double>(escon_value(host_.escon, duty)) : 0.0;
   // ODrive axis 0 = EM2: torque while armed, freewheeling (bridge off) when disarmed.
@@ -286,7 +287,13 @@ Comparison compare(const TrialLog& vp, const TrialLog& direct) {
   for (std::size_t i = 0; c.same_modes && i < a.size(); ++i) {
     if (a[i].mode != b[i].mode) c.same_modes = false;
     // The first row's time differs by the power-up: compare the real switches only.
-    if (i > 0) c.max_switch_dt = std::max(c.max_switch_dt, std::abs(a[i].t - b[i].t));
+    if (i == 0) continue;
+    const double dt = std::abs(a[i].t - b[i].t);
+    if (a[i - 1].mode == static_cast<int>(Mode::kFallRecovery)) {
+      c.recovery_end_dt = std::max(c.recovery_end_dt, dt);
+    } else {
+      c.max_switch_dt = std::max(c.max_switch_dt, dt);
+    }
   }
   double sum = 0;
   std::size_t j = 0;
@@ -472,6 +479,7 @@ VirtualPrototype::~VirtualPrototype() { delete impl_; }
 
 bool VirtualPrototype::start() {
   Impl& m = *impl_;
+  m.dev.set_quantize_duty(m.opt.quantize_duty);
   const Status s = m.dev.open();
   if (!s.ok()) {
     error_ = std::string("pty: ") + s.message;

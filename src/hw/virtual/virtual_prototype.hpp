@@ -71,6 +71,8 @@ class SimDevices {
   void set_load_cell_stuck(bool s) noexcept;
   /// Load cell silent (DOUT stays high: not ready).
   void set_load_cell_silent(bool s) noexcept { cell_.silent = s; }
+  /// The ESCON reads its PWM set value in 0.1 % duty steps (datasheet) while set (default).
+  void set_quantize_duty(bool q) noexcept { quantize_duty_ = q; }
 
   /// First time the emulated EM2 axis was seen disarmed after being armed [us] (kNoStamp).
   Tick em2_disarmed_at() const noexcept { return disarmed_at_; }
@@ -125,6 +127,7 @@ class SimDevices {
   std::uint64_t stalls_ = 0;
   std::uint32_t bridges_off_ = kFaultNone;
   bool was_armed_ = false;
+  bool quantize_duty_ = true;
   Tick disarmed_at_ = kNoStamp;
 };
 
@@ -211,12 +214,13 @@ double fall_distance(const TrialLog& log);
 
 /// Virtual prototype vs direct simulation.
 struct Comparison {
-  bool same_modes = false;        ///< same sequence of modes
-  double max_switch_dt = 0;       ///< largest |switch time difference| [s]
-  double force_rms = 0;           ///< RMS true-tension difference in Assistance (both) [N]
-  double force_max = 0;           ///< largest such difference [N]
-  long force_samples = 0;         ///< periods compared
-  double fall_distance_vp = -1;   ///< stopping distance, virtual prototype [m]
+  bool same_modes = false;       ///< same sequence of modes
+  double max_switch_dt = 0;      ///< largest |switch time difference|, end of recovery excluded [s]
+  double recovery_end_dt = 0;    ///< |difference| of the FallRecovery -> Transfer switch [s]
+  double force_rms = 0;          ///< RMS true-tension difference in Assistance (both) [N]
+  double force_max = 0;          ///< largest such difference [N]
+  long force_samples = 0;        ///< periods compared
+  double fall_distance_vp = -1;  ///< stopping distance, virtual prototype [m]
   double fall_distance_sim = -1;  ///< stopping distance, direct simulation [m]
 };
 /// Compares two logs, aligned by simulation time (nearest row).
@@ -228,6 +232,7 @@ struct RunOptions {
   bool checksum = false;                      ///< ODrive checksums on (the link budget must fit)
   std::uint32_t baud = 115200;                ///< UART rate [bit/s]
   Em2Source em2_source = Em2Source::kOdrive;  ///< EM2 feedback source
+  bool quantize_duty = true;                  ///< ESCON set value in 0.1 % duty steps
 };
 
 /// A fault injected at a simulation time.

@@ -17,6 +17,7 @@ void SysTickClock::start(std::uint32_t core_hz) noexcept {
   cm4::reg(cm4::kScbShpr3) = (cm4::reg(cm4::kScbShpr3) & 0x00FFFFFFu) | (0xF0u << 24);
   cm4::reg(cm4::kSysTickCsr) = cm4::kCsrEnable | cm4::kCsrTickInt | cm4::kCsrClkSource;
   last_us_ = 0u;
+  last_counts_ = 0u;
   ext_ = TickExtender(raw_us(), 0);
 }
 
@@ -27,7 +28,10 @@ std::uint32_t SysTickClock::counts() noexcept {
     m = ms_;
     v = cm4::reg(cm4::kSysTickCvr);
   } while (m != ms_);
-  return m * (reload_ + 1u) + (reload_ - v);
+  const std::uint32_t c = m * (reload_ + 1u) + (reload_ - v);
+  if (c - last_counts_ > 0x80000000u) return last_counts_;  // late tick interrupt: see raw_us()
+  last_counts_ = c;
+  return c;
 }
 
 std::uint32_t SysTickClock::raw_us() noexcept {

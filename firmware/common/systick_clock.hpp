@@ -40,6 +40,7 @@ class SysTickClock final : public Clock {
   std::uint32_t reload_ = 0;
   std::uint32_t ticks_per_us_ = 1;
   std::uint32_t last_us_ = 0;
+  std::uint32_t last_counts_ = 0;
   TickExtender ext_{};
 };
 

@@ -255,7 +255,7 @@ struct SecondOrderConfig {
   /// rate `dt` [s]: the filter stays exact and stable there, but a discrete filter cannot
   /// shape frequencies above Nyquist (LowPass2::above_nyquist()).
   void validate_rate(Validation& v, const char* section, S dt) const noexcept {
-    v.range(section, "cutoff", cutoff, 0.0, 0.5 / static_cast<double>(dt), true, true,
+    v.range(section, "cutoff", cutoff, S(0), S(0.5) / dt, true, true,
             "must be below the Nyquist frequency 1/(2 dt)");
   }
 };

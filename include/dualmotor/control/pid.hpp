@@ -44,8 +44,8 @@ struct PidConfig {
     v.non_negative(section, "derivative_time_constant", derivative_time_constant,
                    "0 means unfiltered");
     v.finite(section, "output_min", output_min);
-    v.range(section, "output_max", output_max, static_cast<double>(output_min), Validation::kInf,
-            true, true, "must be finite and > output_min");
+    v.range(section, "output_max", output_max, output_min, Validation::kInf, true, true,
+            "must be finite and > output_min");
     if (anti_windup == AntiWindup::kBackCalculation) {
       v.positive(section, "kb", kb, "required by back-calculation anti-windup");
     } else {

@@ -68,8 +68,9 @@ class Weighing {
   /// Clears the average and the stillness timer.
   void reset() noexcept {
     res_ = WeighingResult<S>{};
-    mean_ = 0.0;
-    m2_ = 0.0;
+    mean_ = S(0);
+    m2_ = S(0);
+    shift_ = S(0);
   }
   /// One period: output speed `v0` [m/s], load-cell value `force` [N], `force_new` true when
   /// the value was sampled since the previous period, period `dt` [s]. @rt_safe
@@ -85,23 +86,29 @@ class Weighing {
       ++rejected_;
       return res_;
     }
-    // Welford in double: a float accumulator would lose the mean's last digits over minutes.
-    const double x = static_cast<double>(force);
+    // Welford in the scalar type. In float (less than double precision) the samples are taken
+    // relative to the average's first sample (shifted data): the running mean then holds the
+    // deviation from it, of the size of the spread (a few N) rather than of the weight
+    // (~700 N), so its rounding error is relative to the spread and does not grow with the
+    // level; m2 is unaffected by a shift. Double keeps no shift (bit-identical results).
+    if (kShifted && res_.samples == 0) shift_ = force;
+    const S x = force - shift_;
     ++res_.samples;
-    const double d = x - mean_;
-    mean_ += d / res_.samples;
+    const S n = static_cast<S>(res_.samples);
+    const S d = x - mean_;
+    mean_ += d / n;
     m2_ += d * (x - mean_);
-    res_.force_mean = static_cast<S>(mean_);
-    const double var = res_.samples > 1 ? m2_ / (res_.samples - 1) : 0.0;
-    res_.force_sd = static_cast<S>(std::sqrt(var));
-    res_.mass = static_cast<S>(mean_ / static_cast<double>(cfg_.g)) - cfg_.tare_mass;
+    res_.force_mean = kShifted ? shift_ + mean_ : mean_;
+    const S var = res_.samples > 1 ? m2_ / (n - S(1)) : S(0);
+    res_.force_sd = std::sqrt(var);
+    res_.mass = res_.force_mean / cfg_.g - cfg_.tare_mass;
     res_.valid = res_.samples >= cfg_.min_samples && res_.force_sd <= cfg_.max_sd;
     if (res_.samples >= cfg_.min_samples && !res_.valid) {
       // Inconsistent (the patient moves in the harness): start a new average, keep stillness.
       ++restarts_;
       res_.samples = 0;
-      mean_ = 0.0;
-      m2_ = 0.0;
+      mean_ = S(0);
+      m2_ = S(0);
     }
     return res_;
   }
@@ -117,8 +124,10 @@ class Weighing {
  private:
   WeighingConfig<S> cfg_{};
   WeighingResult<S> res_{};
-  double mean_ = 0.0;
-  double m2_ = 0.0;
+  static constexpr bool kShifted = sizeof(S) < sizeof(double);  // see step()
+  S mean_ = S(0);                                               // mean of force - shift_ [N]
+  S m2_ = S(0);                                                 // sum of squared deviations [N^2]
+  S shift_ = S(0);  // origin of the average (its first sample; 0 in double) [N]
   int rejected_ = 0;
   int restarts_ = 0;
 };

@@ -136,8 +136,7 @@ struct Stribeck {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.non_negative(section, "Fc", Fc);
-    v.range(section, "Fs", Fs, static_cast<double>(Fc), Validation::kInf, false, true,
-            "must be >= Fc");
+    v.range(section, "Fs", Fs, Fc, Validation::kInf, false, true, "must be >= Fc");
     v.positive(section, "ws", ws);
     v.range(section, "delta", delta, 0.0, 10.0, true, false);
     v.non_negative(section, "b", b);
@@ -182,8 +181,7 @@ struct LuGreConfig {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.positive(section, "Fc", Fc);
-    v.range(section, "Fs", Fs, static_cast<double>(Fc), Validation::kInf, false, true,
-            "must be >= Fc");
+    v.range(section, "Fs", Fs, Fc, Validation::kInf, false, true, "must be >= Fc");
     v.positive(section, "ws", ws);
     v.range(section, "delta", delta, 0.0, 10.0, true, false);
     v.positive(section, "sigma0", sigma0);

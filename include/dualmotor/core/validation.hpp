@@ -6,10 +6,63 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 namespace dualmotor {
+
+namespace detail {
+
+/// `T` in a non-deduced context (range bounds take the value's type).
+template <typename T>
+struct SameType {
+  using type = T;  ///< the type itself
+};
+/// `T` in a non-deduced context.
+template <typename T>
+using Same = typename SameType<T>::type;
+
+/// `v` as a double (exact, no conversion needed).
+inline double widen(double v) noexcept { return v; }
+
+/// `v` as a double, exactly, by rebuilding the bit pattern with integer operations: the same
+/// value as `static_cast<double>(v)` without the double soft-float helper that the conversion
+/// costs on a single-precision FPU (the firmware's symbol check forbids it).
+inline double widen(float v) noexcept {
+  static_assert(sizeof(float) == 4 && sizeof(double) == 8 &&
+                    std::numeric_limits<float>::is_iec559 && std::numeric_limits<double>::is_iec559,
+                "IEEE-754 binary32 and binary64 expected");
+  std::uint32_t f = 0;
+  std::memcpy(&f, &v, sizeof f);
+  const std::uint64_t sign = static_cast<std::uint64_t>(f >> 31) << 63;
+  std::uint32_t exp = (f >> 23) & 0xFFu;
+  std::uint64_t man = f & 0x7FFFFFu;
+  std::uint64_t bits = 0;
+  if (exp == 0xFFu) {  // inf, nan
+    bits = sign | (0x7FFull << 52) | (man << 29);
+  } else if (exp == 0u && man == 0u) {  // +-0
+    bits = sign;
+  } else {
+    int e = static_cast<int>(exp);
+    if (e == 0) {  // subnormal float: normalise (every float is normal as a double)
+      e = 1;
+      while ((man & 0x800000u) == 0u) {
+        man <<= 1;
+        --e;
+      }
+      man &= 0x7FFFFFu;
+    }
+    bits = sign | (static_cast<std::uint64_t>(e - 127 + 1023) << 52) | (man << 29);
+  }
+  double d = 0.0;
+  std::memcpy(&d, &bits, sizeof d);
+  return d;
+}
+
+}  // namespace detail
 
 /// One configuration problem: `section.field = value` lies outside the valid range.
 ///
@@ -81,17 +134,29 @@ class Validation {
     }
   }
 
-  /// Checks `lo <= value <= hi` (ends excluded when `*_open`) and finiteness.
-  template <typename T>
+  /// Checks `lo <= value <= hi` (ends excluded when `*_open`) and finiteness, comparing in the
+  /// value's own floating-point type (the bounds are converted to it, at compile time for
+  /// constants: a float configuration needs no double arithmetic).
+  template <typename T, std::enable_if_t<std::is_floating_point<T>::value, int> = 0>
+  void range(const char* section, const char* field, T value, detail::Same<T> lo,
+             detail::Same<T> hi, bool lo_open = false, bool hi_open = false,
+             const char* note = nullptr) noexcept {
+    const bool finite = std::isfinite(value);
+    const bool above = lo_open ? value > lo : value >= lo;
+    const bool below = hi_open ? value < hi : value <= hi;
+    if (!finite || !above || !below) {
+      add(Issue{section, field, detail::widen(value), detail::widen(lo), detail::widen(hi), lo_open,
+                hi_open, note});
+    }
+  }
+  /// Checks `lo <= value <= hi` for an integer `value` (compared in double).
+  template <typename T, std::enable_if_t<std::is_integral<T>::value, int> = 0>
   void range(const char* section, const char* field, T value, double lo, double hi,
              bool lo_open = false, bool hi_open = false, const char* note = nullptr) noexcept {
     const double v = static_cast<double>(value);
-    const bool finite = std::isfinite(v);
     const bool above = lo_open ? v > lo : v >= lo;
     const bool below = hi_open ? v < hi : v <= hi;
-    if (!finite || !above || !below) {
-      add(Issue{section, field, v, lo, hi, lo_open, hi_open, note});
-    }
+    if (!above || !below) add(Issue{section, field, v, lo, hi, lo_open, hi_open, note});
   }
   /// value > 0 and finite.
   template <typename T>

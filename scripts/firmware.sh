@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: MIT
 # `make firmware`: installs the Arm toolchain and QEMU when missing (Debian apt), builds the
 # Cortex-M4F images in build/firmware, checks their symbols, prints flash/RAM use and runs the
-# bench image in QEMU (CTest).
+# bench image in QEMU (CTest). The processor-in-the-loop tests run from the main build
+# (`make test`, label firmware; firmware/tests.cmake), which builds the images itself.
 #   FIRMWARE_CHECK_STRICT=1  fail on forbidden symbols (default: report only, until the library
 #                            headers listed in docs/firmware.md stop pulling in double code)
 #   FIRMWARE_RUN=0           build and check only, do not run QEMU
@@ -36,7 +37,7 @@ if [[ "${FIRMWARE_CHECK_STRICT:-0}" != 1 ]]; then
   check+=(--report-only)
   echo "firmware: symbol check is REPORT-ONLY (FIRMWARE_CHECK_STRICT=1 to enforce)"
 fi
-"${check[@]}" "$build"/bench.elf "$build"/stm32f4.elf
+"${check[@]}" "$build"/bench.elf "$build"/pil.elf "$build"/stm32f4.elf
 
 if [[ "${FIRMWARE_RUN:-1}" == 1 ]]; then
   ctest --test-dir "$build" --output-on-failure -V -L firmware | grep -vE '^(UpdateCTest|Test project|Constructing|Checking test|Parse|Add test|test [0-9])' || true

@@ -222,6 +222,8 @@ class PrototypeActuator final : public Actuator<S> {
   float vbus() const noexcept { return vbus_; }
 
  protected:
+  /// Opens and checks every device (see the file comment); refuses a link budget that does
+  /// not fit.
   IoStatus on_configure() noexcept override {
     faults_ = kFaultNone;
     first_fault_ = kNoStamp;
@@ -274,6 +276,8 @@ class PrototypeActuator final : public Actuator<S> {
     return IoStatus::kOk;
   }
 
+  /// Enables the ESCON, sets up the ODrive (errors cleared, watchdog, closed loop), waits for
+  /// the first load-cell sample and sends the first request.
   IoStatus on_activate() noexcept override {
     const odrive::ProtocolConfig& pc = cfg_.odrive.protocol;
     const std::uint8_t ax = cfg_.odrive.axes[0];
@@ -328,6 +332,7 @@ class PrototypeActuator final : public Actuator<S> {
     return IoStatus::kOk;
   }
 
+  /// Safe command first, then ODrive idle and watchdog off, ESCON disabled.
   IoStatus on_deactivate() noexcept override {
     write_safe();
     idle_odrive();
@@ -335,12 +340,14 @@ class PrototypeActuator final : public Actuator<S> {
     return IoStatus::kOk;
   }
 
+  /// Forgets the latched faults.
   void on_clear_error() noexcept override {
     faults_ = kFaultNone;
     first_fault_ = kNoStamp;
     pending_error_ = nullptr;
   }
 
+  /// One period's measurements (see the file comment). @rt_safe
   IoStatus do_read(Measurements<S>& out) noexcept override {
     const Tick now = clock_.now();
     ++stats_.periods;
@@ -440,6 +447,7 @@ class PrototypeActuator final : public Actuator<S> {
     return st;
   }
 
+  /// One period's commands; a pending permanent fault moves to kError afterwards. @rt_safe
   IoStatus do_write(const Command<S>& cmd) noexcept override {
     const Tick now = clock_.now();
     IoStatus st = IoStatus::kOk;

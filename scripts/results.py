@@ -278,8 +278,95 @@ def main(work, docs):
     L.append(f"`dualmotor trial --scenario transfer_272kg`: 272 kg lifted off the bed at 0.04 m/s in "
              f"Transfer ({t272['mode_time']['Transfer']:.1f} s in Transfer), controller fault: "
              f"{'yes — ' + t272['fault_message'] if t272['fault'] else 'none'}.\n")
+    campaign_section(work, figs, L)
     with open(os.path.join(docs, "results.md"), "w", encoding="utf-8") as fh:
         fh.write("\n".join(L) + "\n")
+
+
+def campaign_section(work, figs, L):
+    """The fall-safety campaign (issue #14), from build/results/campaign (scripts/results.sh)."""
+    cdir = os.path.join(work, "campaign")
+    if not os.path.exists(os.path.join(cdir, "manifest.json")):
+        return
+    from dualmotor import campaign
+
+    rec = campaign.load(cdir)
+    info = json.load(open(os.path.join(work, "campaign.json")))
+    opts = json.load(open(os.path.join(cdir, "manifest.json")))["options"]
+    budget = opts["budget"]
+    rows = campaign.summarize(rec, budget)
+    campaign.plot_boundary(rec, os.path.join(figs, "campaign_boundary.png"), budget)
+    campaign.plot_distributions(rec, os.path.join(figs, "campaign_distributions.png"), budget)
+    n_f = max(r.get("falls", 0) for r in rows)
+    n_n = max(r.get("normal", 0) for r in rows)
+    L.append("## Fall-safety campaign (issue #14)\n")
+    L.append(f"Monte-Carlo campaign (docs/campaign.md), reduced size for `make results`: {n_f} "
+             f"falls and {n_n} normal movements per arm, the same sampled cases for every arm "
+             f"(seed {opts['seed']}), run by {info.get('driver', 'the campaign driver')}. "
+             f"Sampled: patient mass {opts['mass'][0]:.0f}-{opts['mass'][1]:.0f} kg; fall type "
+             "(legs give way with 20-60 % support fading in 0.1-0.4 s, free fall, a stumble "
+             "that does not recover); standing CoM height at the onset "
+             f"{opts['onset_height'][0]:.2f}-{opts['onset_height'][1]:.2f} m (knee contact at "
+             f"0.45 m); unloading {opts['unloading'][0]:.0f}-{opts['unloading'][1]:.0f} N; true "
+             f"brake capacity x{opts['brake_scale'][0]:.1f}-{opts['brake_scale'][1]:.1f} of "
+             f"nominal; servo delay {1000 * opts['servo_delay'][0]:.0f}-"
+             f"{1000 * opts['servo_delay'][1]:.0f} ms and rate {opts['servo_rate'][0]:.0f}-"
+             f"{opts['servo_rate'][1]:.0f} rad/s; detector thresholds "
+             f"x{opts['detect_scale'][0]:.1f}-{opts['detect_scale'][1]:.1f}, debounce "
+             f"{1000 * opts['debounce'][0]:.0f}-{1000 * opts['debounce'][1]:.0f} ms; load cell "
+             f"10 or 80 Hz with {opts['load_cell_noise'][0]:.1f}-{opts['load_cell_noise'][1]:.1f} "
+             f"N noise; encoders 500 or 1000 Hz. Physics at {opts['physics_rate']:.0f} Hz "
+             "(within 5 mm of the 10 kHz reference, docs/campaign.md). The paper law runs at "
+             f"a_d = {opts['a_d']:.1f} m/s^2. 'Kept' = the centre of mass dropped at most "
+             f"{budget:.2f} m from the onset and never reached the knee contact; fractions are "
+             "over the falls that started in Assistance.\n")
+    L.append("| arm | kept within %.2f m | detected | contact | drop from onset median / p95 [m] "
+             "| drop from detection median / p95 [m] | mean decel. median / p95 [m/s^2] "
+             "| peak decel. without contact median / p95 [m/s^2] | false alarms |" % budget)
+    L.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for r in rows:
+        fa = r.get("false_alarms")
+        fa_text = "-" if fa is None else f"{fa} of {r['normal']} ({100 * r['false_alarm_rate']:.1f} %)"
+        L.append(f"| {r['law']} law + {r['detector'].replace('_', ' ')} | "
+                 f"{100 * r['kept']:.1f} % | {100 * r['detected']:.1f} % | "
+                 f"{100 * r['contact']:.1f} % | {f(r['drop_onset_median'], 2)} / "
+                 f"{f(r['drop_onset_p95'], 2)} | {f(r['drop_detect_median'], 2)} / "
+                 f"{f(r['drop_detect_p95'], 2)} | {f(r['mean_decel_median'])} / "
+                 f"{f(r['mean_decel_p95'])} | {f(r['peak_decel_no_contact_median'])} / "
+                 f"{f(r['peak_decel_no_contact_p95'])} | {fa_text} |")
+    L.append("")
+    L.append("Kept within the budget, by fall type:\n")
+    L.append("| arm | " + " | ".join(campaign.FALL_TYPES) + " |")
+    L.append("| --- |" + " --- |" * len(campaign.FALL_TYPES))
+    for r in rows:
+        vals = [r["kept_by_type"].get(t) for t in campaign.FALL_TYPES]
+        L.append(f"| {r['law']} + {r['detector'].replace('_', ' ')} | " + " | ".join(
+            "-" if v is None else f"{100 * v:.1f} %" for v in vals) + " |")
+    L.append("")
+    L.append("False alarms by normal movement (fast sit-downs at 0.5-0.8 m/s, stand-ups with a "
+             "lean dip, walking, stumbles of <= 0.45 m/s at 2-4 m/s^2 that recover):\n")
+    L.append("| arm | " + " | ".join(campaign.NORMAL_TYPES) + " |")
+    L.append("| --- |" + " --- |" * len(campaign.NORMAL_TYPES))
+    for r in rows:
+        by = r.get("false_alarms_by_type", {})
+        L.append(f"| {r['law']} + {r['detector'].replace('_', ' ')} | " + " | ".join(
+            str(by.get(t, "-")) for t in campaign.NORMAL_TYPES) + " |")
+    L.append("")
+    L.append("![campaign boundary](figures/campaign_boundary.png)\n")
+    L.append("Failure boundary: the share of falls kept within the budget over servo delay and "
+             "mass (cells of the sampled space; x = a fall not kept). The lines are the "
+             "planner's closed-form model (arrest_planner.hpp, `max_arrestable_mass`) for the "
+             "largest mass kept at <= 2 m/s^2: detection at 0.90 m/s after a free fall (dashed) "
+             "and at 0.45 m/s (dotted); above a line the budget is impossible for that "
+             "detection, whatever the law.\n")
+    L.append("![campaign distributions](figures/campaign_distributions.png)\n")
+    faults = {r["law"] + "+" + r["detector"]: r.get("faults", 0) for r in rows}
+    L.append(f"Controller faults during falls (safe state: brake closed), per arm: "
+             + ", ".join(f"{k}: {v}" for k, v in faults.items())
+             + ". Throughput of this run: "
+             f"{info.get('runs_per_second', float('nan')):.0f} runs/s on "
+             f"{info.get('workers', '?')} workers (early-stopped runs; the per-core figure for "
+             "full ten-second scenarios is in docs/campaign.md).\n")
 
 
 if __name__ == "__main__":

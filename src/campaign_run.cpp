@@ -353,7 +353,10 @@ LiftConfig<double> sample_lift_config(const CampaignOptions& opt, const Scenario
                                       const CampaignSample& s, const Identification& id) {
   LiftConfig<double> c = lift_config_for(sc, id);
   c.detector.debounce_time = s.debounce;
-  (void)opt;
+  // Commissioning measures the servo: the controller's servo model (its angle estimate and,
+  // with the planner, the planned dead time and force rate) knows the sampled slew rate. The
+  // brake's capacity is not re-identified (the controller keeps the nominal calibration).
+  if (opt.informed_planner) c.brake.servo.max_speed = s.servo_rate;
   return c;
 }
 

@@ -93,8 +93,9 @@ struct CampaignOptions {
   double budget = 0.40;          ///< height budget from the onset [m] (reported in `kept`)
   double duration = 10.0;        ///< scenario length (falls: onset at 2-3.5 s) [s]
   bool early_stop = true;        ///< end a fall run once the arrest is over (see docs/campaign.md)
-  bool informed_planner = true;  ///< the planner knows the sample's servo delay and rate
-  Range mass{40.0, 272.0};       ///< patient mass [kg]
+  bool informed_planner =
+      true;                 ///< the controller's servo model knows the sampled rate (and delay)
+  Range mass{40.0, 272.0};  ///< patient mass [kg]
   Range onset_height{0.85, 1.05};        ///< standing CoM height at the fall's onset [m]
   Range unloading{50.0, 250.0};          ///< unloading force (at most 0.4 m g) [N]
   Range brake_scale{0.7, 1.3};           ///< true brake capacity / nominal [-]

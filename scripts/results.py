@@ -318,17 +318,20 @@ def campaign_section(work, figs, L):
              f"N noise; encoders 500 or 1000 Hz. Physics at {opts['physics_rate']:.0f} Hz "
              "(within 5 mm of the 10 kHz reference, docs/campaign.md). The paper law runs at "
              f"a_d = {opts['a_d']:.1f} m/s^2. 'Kept' = the centre of mass dropped at most "
-             f"{budget:.2f} m from the onset and never reached the knee contact; fractions are "
-             "over the falls that started in Assistance.\n")
-    L.append("| arm | kept within %.2f m | detected | contact | drop from onset median / p95 [m] "
+             f"{budget:.2f} m from the onset and never reached the knee contact ('strap output': "
+             "the same for the strap's height, which the planner budgets; the strap stretches "
+             "by F/k, 2-7 cm under arrest forces); fractions are over the falls that started in "
+             "Assistance.\n")
+    L.append("| arm | kept within %.2f m (CoM) | strap output within it | detected | contact | drop from onset median / p95 [m] "
              "| drop from detection median / p95 [m] | mean decel. median / p95 [m/s^2] "
              "| peak decel. without contact median / p95 [m/s^2] | false alarms |" % budget)
-    L.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    L.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
         fa = r.get("false_alarms")
         fa_text = "-" if fa is None else f"{fa} of {r['normal']} ({100 * r['false_alarm_rate']:.1f} %)"
         L.append(f"| {r['law']} law + {r['detector'].replace('_', ' ')} | "
-                 f"{100 * r['kept']:.1f} % | {100 * r['detected']:.1f} % | "
+                 f"{100 * r['kept']:.1f} % | {100 * r['kept_x0']:.1f} % | "
+                 f"{100 * r['detected']:.1f} % | "
                  f"{100 * r['contact']:.1f} % | {f(r['drop_onset_median'], 2)} / "
                  f"{f(r['drop_onset_p95'], 2)} | {f(r['drop_detect_median'], 2)} / "
                  f"{f(r['drop_detect_p95'], 2)} | {f(r['mean_decel_median'])} / "

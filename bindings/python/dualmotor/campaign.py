@@ -379,6 +379,8 @@ def summarize(rec: np.ndarray, budget: float = 0.40) -> List[dict]:
                 falls=int(f.size), assisted=int(fa.size),
                 kept=float(np.mean((fa["drop_onset"] <= budget) & (fa["contact"] == 0)))
                 if fa.size else float("nan"),
+                kept_x0=float(np.mean((fa["drop_onset_x0"] <= budget) & (fa["contact"] == 0)))
+                if fa.size else float("nan"),
                 detected=float(np.mean(fa["detected"])) if fa.size else float("nan"),
                 contact=float(np.mean(fa["contact"])) if fa.size else float("nan"),
                 faults=int(np.count_nonzero(f["fault"])),

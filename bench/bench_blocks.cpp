@@ -205,7 +205,7 @@ template <typename S>
 void BM_FallArrest(benchmark::State& state) {
   const auto p = dm::prototype_params<S>();
   const auto cal = dm::BrakeCalibration<S>::for_brake(p.brake);
-  dm::FallArrest<S> fa(dm::FallArrestConfig<S>::for_actuator(p), p, cal);
+  dm::FallArrest<S> fa(dm::FallArrestConfig<S>{}, p, cal);
   const auto v = uniform<S>(S(-0.9), S(-0.3), 12);
   const auto w2 = uniform<S>(S(-40), S(-5), 13);
   std::size_t k = 0;
@@ -229,7 +229,7 @@ BENCHMARK_TEMPLATE(BM_FallArrest, float);
 // of range so that both the accept and the refuse paths run.
 template <typename S>
 void BM_Fsm(benchmark::State& state) {
-  dm::ModeFsm<S> fsm(dm::FsmConfig<S>::for_actuator(dm::prototype_params<S>()));
+  dm::ModeFsm<S> fsm(dm::FsmConfig<S>{}, dm::FsmLimits<S>::for_actuator(dm::prototype_params<S>()));
   const auto val = uniform<S>(S(-100), S(700), 14);
   std::size_t k = 0;
   const std::size_t a0 = dm::bench::allocation_count();
@@ -247,7 +247,7 @@ BENCHMARK_TEMPLATE(BM_Fsm, float);
 template <typename S>
 void BM_SafetyMonitor(benchmark::State& state) {
   const auto p = dm::prototype_params<S>();
-  dm::SafetyMonitor<S> sm(dm::SafetyConfig<S>::for_actuator(p), p);
+  dm::SafetyMonitor<S> sm(dm::SafetyConfig<S>{}, p);
   const auto f = uniform<S>(S(100), S(800), 15);
   const auto w = uniform<S>(S(-300), S(300), 16);
   std::size_t k = 0;

@@ -396,6 +396,63 @@ void bind_fall(py::module_& m) {
   m.def("fall_stopping_distance", &fall_stopping_distance<S>, py::arg("v"), py::arg("a"),
         "v^2 / (2 a): distance to stop from v [m/s] at a [m/s^2] [m].");
 
+  py::enum_<ArrestLaw>(m, "ArrestLaw", "Which law decides the brake torque in an arrest.")
+      .value("PAPER", ArrestLaw::kPaper, "The paper's law with a fixed a_d")
+      .value("PLANNER", ArrestLaw::kPlanner, "ArrestPlanner: keeps the height budget");
+  py::enum_<ArrestStatus>(m, "ArrestStatus", "What the arrest planner could plan.")
+      .value("WITHIN_BUDGET", ArrestStatus::kWithinBudget)
+      .value("NEEDS_TOLERABLE", ArrestStatus::kNeedsTolerable)
+      .value("NEEDS_ABOVE_TOLERABLE", ArrestStatus::kNeedsAboveTolerable)
+      .value("CANNOT_KEEP_BUDGET", ArrestStatus::kCannotKeepBudget)
+      .value("INVALID_INPUT", ArrestStatus::kInvalidInput);
+  py::enum_<FallRule>(m, "FallRule", "Which detection rule fired.")
+      .value("NONE", FallRule::kNone)
+      .value("SPEED", FallRule::kSpeed)
+      .value("PREDICTIVE", FallRule::kPredictive)
+      .value("STRAP_FORCE", FallRule::kStrapForce);
+  py::enum_<FallDetectorKind>(m, "FallDetectorKind", "Which fall detector the lift uses.")
+      .value("PAPER_SPEED", FallDetectorKind::kPaperSpeed, "Speed beyond v_detect (paper)")
+      .value("PREDICTIVE", FallDetectorKind::kPredictive, "Speed, predicted speed, strap force");
+  {
+    StructBinder<PredictiveFallDetectorConfig<S>> b(m, "PredictiveFallDetectorConfig",
+                                                    "The predictive fall detector's rules.");
+    using C = PredictiveFallDetectorConfig<S>;
+    b.field("speed_rule", &C::speed_rule, "Enable the paper's speed rule")
+        .field("v_detect", &C::v_detect, "Speed rule threshold [m/s]")
+        .field("predictive_rule", &C::predictive_rule, "Enable the predictive rule")
+        .field("v_low", &C::v_low, "Predictive rule: speed at least [m/s]")
+        .field("latency", &C::latency, "Brake latency looked ahead [s]")
+        .field("v_predicted", &C::v_predicted, "Predicted speed at least [m/s]")
+        .field("force_rule", &C::force_rule, "Enable the strap-force rule")
+        .field("force_fraction", &C::force_fraction, "Strap force fraction of the weight [-]")
+        .field("force_rate", &C::force_rate, "Rising at least (weights per second) [1/s]")
+        .field("force_accel", &C::force_accel, "Accelerating down at least [m/s^2]")
+        .field("force_speed", &C::force_speed, "Moving down at least [m/s]")
+        .field("force_max_age", &C::force_max_age, "Oldest load-cell sample used [s]")
+        .field("force_window", &C::force_window, "Signature lasts [s]")
+        .field("hysteresis", &C::hysteresis, "Hold band [m/s]")
+        .field("min_periods", &C::min_periods, "Consecutive periods [-]")
+        .field("debounce_time", &C::debounce_time, "Counted time [s]")
+        .field("accel_cutoff", &C::accel_cutoff, "Acceleration low-pass cutoff [Hz]")
+        .field("onset_accel", &C::onset_accel, "Acceleration marking the onset [m/s^2]")
+        .field("g", &C::g, "Gravity (must equal the actuator's) [m/s^2]");
+    auto& cls = b.finish();
+    def_validation(cls, [](const C& c) { return c.validate(); });
+  }
+  {
+    StructBinder<ArrestPlannerTuning<S>> b(m, "ArrestPlannerTuning",
+                                           "What a person tunes in the arrest planner.");
+    using C = ArrestPlannerTuning<S>;
+    b.field("mass_margin", &C::mass_margin, "Plan for m (1 + margin) [-]")
+        .field("budget", &C::budget, "Height budget from the onset [m]")
+        .field("distance_margin", &C::distance_margin, "Kept out of the budget [m]")
+        .field("a_min", &C::a_min, "Gentlest planned deceleration [m/s^2]")
+        .field("a_preferred", &C::a_preferred, "Comfortable deceleration [m/s^2]")
+        .field("a_tolerable", &C::a_tolerable, "Tolerable deceleration [m/s^2]")
+        .field("a_absolute", &C::a_absolute, "Never more than [m/s^2]")
+        .field("iterations", &C::iterations, "Bisection iterations [-]");
+    b.finish();
+  }
   py::enum_<FallPhase>(m, "FallPhase", "Phase of the fall arrest.")
       .value("IDLE", FallPhase::kIdle, "Not arresting")
       .value("BRAKING", FallPhase::kBraking, "Brake slipping, EM2 speed loop, EM1 downward")
@@ -403,10 +460,13 @@ void bind_fall(py::module_& m) {
       .value("STOPPED", FallPhase::kStopped, "At rest, held by EM1 and the brake");
   {
     StructBinder<FallArrestConfig<S>> b(m, "FallArrestConfig", "Fall arrest sequence settings.");
-    b.field("law", &FallArrestConfig<S>::law, "BrakeLawConfig")
+    b.field("method", &FallArrestConfig<S>::method, "ArrestLaw: PAPER or PLANNER")
+        .field("law", &FallArrestConfig<S>::law, "BrakeLawConfig")
         .field("k", &FallArrestConfig<S>::k, "EM2 speed-loop gain [N m s/m]")
-        .field("em1_speed", &FallArrestConfig<S>::em1_speed, "EM1 downward speed [rad/s]")
-        .field("em1_max_accel", &FallArrestConfig<S>::em1_max_accel, "EM1 accel in HF [rad/s^2]")
+        .field("em1_speed_fraction", &FallArrestConfig<S>::em1_speed_fraction,
+               "EM1 downward speed, fraction of its no-load speed [-]")
+        .field("em1_accel_fraction", &FallArrestConfig<S>::em1_accel_fraction,
+               "Share of EM1's peak torque for its own acceleration [-]")
         .field("w2_stop", &FallArrestConfig<S>::w2_stop, "|w2| counted as stopped [rad/s]")
         .field("stop_time", &FallArrestConfig<S>::stop_time, "... for this long [s]")
         .field("v_rest", &FallArrestConfig<S>::v_rest, "|v0| counted as at rest [m/s]")
@@ -417,8 +477,6 @@ void bind_fall(py::module_& m) {
                "EM2 supplies the brake's missing share while the servo closes");
     auto& cls = b.finish();
     def_validation(cls, [](const FallArrestConfig<S>& c) { return c.validate(); });
-    cls.def_static("for_actuator", &FallArrestConfig<S>::for_actuator, py::arg("params"),
-                   "EM1 speed and acceleration from the actuator's EM1.");
   }
   StructBinder<FallArrestInput<S>>(m, "FallArrestInput", "Inputs of FallArrest.step.")
       .field("v0", &FallArrestInput<S>::v0, "Output speed [m/s]")
@@ -454,9 +512,9 @@ void bind_fall(py::module_& m) {
            py::arg("config"), py::arg("params"), py::arg("calibration"))
       .def("reset", &FallArrest<S>::reset, "Back to Idle.")
       .def("start", &FallArrest<S>::start, py::arg("v_detect"), py::arg("mass"),
-           py::arg("brake_angle") = -1.0,
-           "Starts braking: speed at detection (< 0) [m/s], patient mass [kg], current servo "
-           "angle [rad] (< 0: open).")
+           py::arg("x_det") = 0.0, py::arg("lost") = 0.0,
+           "Starts braking: speed at detection (< 0) [m/s], patient mass [kg], output position "
+           "at detection [m], height already lost since the fall's onset [m].")
       .def("step", &FallArrest<S>::step, py::arg("inputs"), py::arg("dt"),
            "One period (FallArrestInput, dt [s]) -> FallArrestOutput.")
       .def_property_readonly("phase", &FallArrest<S>::phase, "FallPhase")
@@ -590,18 +648,29 @@ void bind_fsm(py::module_& m) {
       .def_property_readonly("message", &format_text<Refusal>, "Readable reason")
       .def("__str__", &format_text<Refusal>);
   {
-    StructBinder<FsmConfig<S>> b(m, "FsmConfig", "Guard limits of the mode FSM.");
-    b.field("hs_capacity", &FsmConfig<S>::hs_capacity, "HS line continuous force [N]")
-        .field("hold_capacity", &FsmConfig<S>::hold_capacity, "Brake + EM1 hold [N]")
-        .field("brake_force", &FsmConfig<S>::brake_force, "Kinetic brake force [N]")
-        .field("max_switch_speed", &FsmConfig<S>::max_switch_speed, "|v0| for Assistance [m/s]")
+    StructBinder<FsmConfig<S>> b(m, "FsmConfig", "What a person tunes in the FSM's guards.");
+    b.field("max_switch_speed", &FsmConfig<S>::max_switch_speed, "|v0| for Assistance [m/s]")
         .field("mass_min", &FsmConfig<S>::mass_min, "Lightest patient [kg]")
-        .field("mass_max", &FsmConfig<S>::mass_max, "Heaviest patient [kg]")
-        .field("g", &FsmConfig<S>::g, "Gravitational acceleration [m/s^2]");
+        .field("mass_max", &FsmConfig<S>::mass_max, "Heaviest patient [kg] (capped by HF)");
     auto& cls = b.finish();
     def_validation(cls, [](const FsmConfig<S>& c) { return c.validate(); });
-    cls.def_static("for_actuator", &FsmConfig<S>::for_actuator, py::arg("params"),
-                   "Limits computed from the actuator's capabilities.");
+  }
+  {
+    StructBinder<FsmLimits<S>> b(m, "FsmLimits", "Guard limits derived from the actuator.");
+    b.field("hs_capacity", &FsmLimits<S>::hs_capacity, "HS line continuous force [N]")
+        .field("hold_capacity", &FsmLimits<S>::hold_capacity, "Brake + EM1 hold [N]")
+        .field("brake_force", &FsmLimits<S>::brake_force, "Kinetic brake force [N]")
+        .field("mass_max", &FsmLimits<S>::mass_max, "Heaviest patient accepted [kg]")
+        .field("g", &FsmLimits<S>::g, "Gravitational acceleration [m/s^2]");
+    auto& cls = b.finish();
+    cls.def_static(
+        "for_actuator",
+        [](const ActuatorParams<S>& p, const FsmConfig<S>& c) {
+          throw_if_invalid(p.validate());
+          return FsmLimits<S>::for_actuator(p, c);
+        },
+        py::arg("params"), py::arg("config") = FsmConfig<S>{},
+        "Limits computed from the actuator's capabilities.");
   }
   StructBinder<GuardInputs<S>>(m, "GuardInputs", "What the guards look at.")
       .field("strap_force", &GuardInputs<S>::strap_force, "Load-cell value [N]")
@@ -620,11 +689,11 @@ void bind_fsm(py::module_& m) {
       .field("refusal", &FsmOutcome::refusal, "Why not")
       .finish();
   py::class_<ModeFsm<S>>(m, "ModeFsm", "Table-driven mode FSM with guards that give reasons.")
-      .def(py::init([](const FsmConfig<S>& c) {
+      .def(py::init([](const FsmConfig<S>& c, const FsmLimits<S>& l) {
              throw_if_invalid(c.validate());
-             return ModeFsm<S>(c);
+             return ModeFsm<S>(c, l);
            }),
-           py::arg("config") = FsmConfig<S>{})
+           py::arg("config") = FsmConfig<S>{}, py::arg("limits") = FsmLimits<S>{})
       .def("reset", &ModeFsm<S>::reset, py::arg("mode") = Mode::kTransfer, "Sets the mode.")
       .def_property_readonly("mode", &ModeFsm<S>::mode, "Current Mode")
       .def("handle", &ModeFsm<S>::handle, py::arg("event"), py::arg("inputs") = GuardInputs<S>{},
@@ -677,7 +746,8 @@ void bind_safety(py::module_& m) {
     StructBinder<SafetyConfig<S>> b(m, "SafetyConfig", "Measurement checks.");
     b.field("speed_factor", &SafetyConfig<S>::speed_factor, "|w| allowed / no-load speed [-]")
         .field("force_margin", &SafetyConfig<S>::force_margin, "Load cell down to -margin [N]")
-        .field("force_max", &SafetyConfig<S>::force_max, "Load cell maximum [N]")
+        .field("force_max_factor", &SafetyConfig<S>::force_max_factor,
+               "Load cell maximum, times the HF peak force [-]")
         .field("dt_min", &SafetyConfig<S>::dt_min, "Shortest period [s]")
         .field("dt_max", &SafetyConfig<S>::dt_max, "Longest period [s]")
         .field("encoder_stale_periods", &SafetyConfig<S>::encoder_stale_periods,
@@ -688,8 +758,6 @@ void bind_safety(py::module_& m) {
                "Largest advance of `time` per period [s]");
     auto& cls = b.finish();
     def_validation(cls, [](const SafetyConfig<S>& c) { return c.validate(); });
-    cls.def_static("for_actuator", &SafetyConfig<S>::for_actuator, py::arg("params"),
-                   "force_max from the actuator's HF force.");
   }
   py::class_<SafetyMonitor<S>>(m, "SafetyMonitor",
                                "Checks measurements; latches the first fault until reset.")
@@ -765,7 +833,10 @@ void bind_lift(py::module_& m) {
         .field("algorithm", &LiftConfig<S>::algorithm, "ForceAlgorithm of the preset (reported)")
         .field("force", &LiftConfig<S>::force, "ForceControlConfig")
         .field("brake", &LiftConfig<S>::brake, "BrakeCalibration")
-        .field("detector", &LiftConfig<S>::detector, "FallDetectorConfig")
+        .field("detector_kind", &LiftConfig<S>::detector_kind, "FallDetectorKind in use")
+        .field("detector", &LiftConfig<S>::detector, "FallDetectorConfig (paper)")
+        .field("predictive", &LiftConfig<S>::predictive, "PredictiveFallDetectorConfig")
+        .field("planner", &LiftConfig<S>::planner, "ArrestPlannerTuning (ArrestLaw.PLANNER)")
         .field("arrest", &LiftConfig<S>::arrest, "FallArrestConfig")
         .field("weighing", &LiftConfig<S>::weighing, "WeighingConfig")
         .field("safety", &LiftConfig<S>::safety, "SafetyConfig")
@@ -784,6 +855,14 @@ void bind_lift(py::module_& m) {
     cls.def_static("prototype", &LiftConfig<S>::prototype,
                    py::arg("algorithm") = ForceAlgorithm::kDob,
                    "The prototype's configuration with the given assistance controller.");
+    cls.def_static(
+        "for_actuator",
+        [](const ActuatorParams<S>& p, ForceAlgorithm a) {
+          throw_if_invalid(p.validate());
+          return LiftConfig<S>::for_actuator(p, a);
+        },
+        py::arg("params"), py::arg("algorithm") = ForceAlgorithm::kDob,
+        "A complete configuration for any valid actuator (limits derived from it).");
   }
   StructBinder<LiftStatus<S>>(m, "LiftStatus", "What the lift controller did this period.")
       .field("mode", &LiftStatus<S>::mode, "Mode after this period")
@@ -801,7 +880,7 @@ void bind_lift(py::module_& m) {
       .field("mass_valid", &LiftStatus<S>::mass_valid, "Mass known")
       .field("mass_source", &LiftStatus<S>::mass_source, "MassSource")
       .field("weighing", &LiftStatus<S>::weighing, "WeighingResult")
-      .field("time", &LiftStatus<S>::time, "Measurement time [s]")
+      .field("time", &LiftStatus<S>::time, "Measurement time, integer [us]")
       .field("x0", &LiftStatus<S>::x0, "Output position relative to reset [m]")
       .field("v0", &LiftStatus<S>::v0, "Output speed [m/s]")
       .field("force_desired", &LiftStatus<S>::force_desired, "Unloading set-point in use [N]")
@@ -818,6 +897,13 @@ void bind_lift(py::module_& m) {
       .field("brake_angle_estimate", &LiftStatus<S>::brake_angle_estimate, "Servo estimate [rad]")
       .field("fall_phase", &LiftStatus<S>::fall_phase, "FallPhase")
       .field("detection", &LiftStatus<S>::detection, "Last FallDetection")
+      .field("detection_rule", &LiftStatus<S>::detection_rule, "FallRule that fired")
+      .field("detection_height_lost", &LiftStatus<S>::detection_height_lost,
+             "Height lost from the onset to the detection [m]")
+      .field("arrest_status", &LiftStatus<S>::arrest_status, "Planner: ArrestStatus")
+      .field("arrest_a_d", &LiftStatus<S>::arrest_a_d, "Planner: deceleration [m/s^2]")
+      .field("arrest_stop_distance", &LiftStatus<S>::arrest_stop_distance,
+             "Planner: predicted stop from the onset [m]")
       .field("recovery_target", &LiftStatus<S>::recovery_target, "FallRecovery target [m]")
       .field("engaging", &LiftStatus<S>::engaging, "Mode-change brake sequence running")
       .field("saturation", &LiftStatus<S>::saturation, "SaturationFlag bits")
@@ -850,6 +936,22 @@ void bind_lift(py::module_& m) {
           "status", [](const LiftController<S>& c) { return c.status(); }, "LiftStatus (a copy)")
       .def_property_readonly(
           "config", [](const LiftController<S>& c) { return c.config(); }, "LiftConfig (a copy)")
+      .def(
+          "arrest_feasibility",
+          [](const LiftController<S>& c, S mass) {
+            const ArrestFeasibility<S> f = c.arrest_feasibility_for(mass);
+            char buf[256];
+            f.format(buf, sizeof buf);
+            py::dict d;
+            d["feasible"] = f.feasible;
+            d["distance_tolerable"] = f.distance_tolerable;
+            d["distance_preferred"] = f.distance_preferred;
+            d["a_required"] = f.a_required;
+            d["max_mass"] = f.max_mass;
+            d["message"] = std::string(buf);
+            return d;
+          },
+          py::arg("mass"), "The fall-arrest interlock's verdict for a patient mass [kg].")
       .def("__repr__", [](const LiftController<S>& c) {
         return std::string("LiftController(mode=") + to_string(c.status().mode) +
                ", controller=" + repr_of(c.status().controller) + ")";

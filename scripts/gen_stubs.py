@@ -204,6 +204,10 @@ def generate(mod) -> str:
     classes.sort(key=lambda x: (not hasattr(x[1], "__members__"), x[0]))
     for n, o in classes:
         parts.append("\n" + emit_class(n, o))
+    consts = [(n, o) for n, o in sorted(inspect.getmembers(mod))
+              if not n.startswith("_") and isinstance(o, (int, float)) and not callable(o)]
+    if consts:
+        parts.append("\n" + "".join(f"{n}: {type(o).__name__}\n" for n, o in consts))
     for n, o in sorted(inspect.getmembers(mod)):
         if n.startswith("_") or inspect.isclass(o) or not callable(o):
             continue

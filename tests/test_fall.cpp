@@ -214,7 +214,7 @@ TEMPLATE_TEST_CASE("fall arrest: EM2 loop tau2 = k (v_ref - v0), v_ref ramps fro
   const auto p = dualmotor::prototype_params<S>();
   const auto cal = BrakeCalibration<S>::for_brake(p.brake);
   for (const bool ff : {false, true}) {
-    auto cfg = FallArrestConfig<S>::for_actuator(p);
+    FallArrestConfig<S> cfg{};
     cfg.k = S(2);
     cfg.law.a_d = S(1);
     cfg.max_braking_time = S(10);
@@ -272,11 +272,12 @@ TEMPLATE_TEST_CASE("fall arrest: EM2 loop tau2 = k (v_ref - v0), v_ref ramps fro
 TEMPLATE_TEST_CASE("fall arrest phases: EM2 stop debounce, EM1 ramp at R1 a_d / r, rest",
                    "[fall][arrest]", float, double) {
   using S = TestType;
-  const auto p = dualmotor::prototype_params<S>();
+  auto p = dualmotor::prototype_params<S>();
+  p.em1.inertia = S(1e-7);  // EM1 accelerates so fast that its limit never binds
   const auto cal = BrakeCalibration<S>::for_brake(p.brake);
-  auto cfg = FallArrestConfig<S>::for_actuator(p);
+  FallArrestConfig<S> cfg{};
   cfg.law.a_d = S(1);
-  cfg.em1_max_accel = S(1e6);  // not limiting: the ramp is R1 a_d / r = 15000 rad/s^2
+  // the ramp is R1 a_d / r = 15000 rad/s^2
   FallArrest<S> fa(cfg, p, cal);
   fa.start(S(-0.9), S(90));
   const S dt = S(0.001);
@@ -334,7 +335,7 @@ TEST_CASE("fall arrest on the stick/slip plant: phases in order, standstill", "[
     plant.stuck = false;
     plant.servo = cal.angle_open;
     FallDetector<double> det{FallDetectorConfig<double>{}};
-    auto cfg = FallArrestConfig<double>::for_actuator(p);
+    FallArrestConfig<double> cfg{};
     cfg.law.a_d = cs.a_d;
     FallArrest<double> fa(cfg, p, cal);
     const double dt = 0.004;

@@ -76,8 +76,8 @@ std::string msg(const dualmotor::Refusal& r) {
 TEMPLATE_TEST_CASE("every (mode, event) pair: accepted to the right mode or refused with reason",
                    "[fsm][table]", float, double) {
   using S = TestType;
-  const auto cfg = FsmConfig<S>::for_actuator(dualmotor::prototype_params<S>());
-  ModeFsm<S> fsm(cfg);
+  const auto cfg = dualmotor::FsmLimits<S>::for_actuator(dualmotor::prototype_params<S>());
+  ModeFsm<S> fsm(FsmConfig<S>{}, cfg);
   const auto in = passing<S>();
   int accepted = 0;
   for (int m = 0; m < dualmotor::kModeCount; ++m) {
@@ -114,8 +114,8 @@ TEMPLATE_TEST_CASE("every (mode, event) pair: accepted to the right mode or refu
 TEMPLATE_TEST_CASE("guards refuse with the reason and the numbers", "[fsm][guards]", float,
                    double) {
   using S = TestType;
-  const auto cfg = FsmConfig<S>::for_actuator(dualmotor::prototype_params<S>());
-  ModeFsm<S> fsm(cfg);
+  const auto cfg = dualmotor::FsmLimits<S>::for_actuator(dualmotor::prototype_params<S>());
+  ModeFsm<S> fsm(FsmConfig<S>{}, cfg);
   // 580.5 N, EM2 continuous torque at the strap (printed "580": %.0f rounds half to even).
   const double hs = 18 / 0.04 * 1.29;
   const S nan = std::numeric_limits<S>::quiet_NaN();
@@ -144,7 +144,7 @@ TEMPLATE_TEST_CASE("guards refuse with the reason and the numbers", "[fsm][guard
     // below the 272 kg mass limit.
     auto weak = dualmotor::prototype_params<S>();
     weak.brake.max_torque = S(2.9);
-    fsm = ModeFsm<S>(FsmConfig<S>::for_actuator(weak));
+    fsm = ModeFsm<S>(FsmConfig<S>{}, dualmotor::FsmLimits<S>::for_actuator(weak));
     auto in = passing<S>();
     in.mass_known = false;
     auto o = fsm.handle(Event::kSwitchToAssistance, in);

@@ -354,13 +354,36 @@ TEST_CASE("configure rejects an invalid config and keeps the old one", "[lift][c
   good.transfer_speed = 0.03;
   CHECK(lc.configure(good).ok());
   CHECK(lc.config().transfer_speed == 0.03);
-  // An invalid config at construction: safe hold in Fault, reported.
+  // An invalid config at construction: unconfigured, Fault, reported; the command is the safe
+  // command of the GIVEN robot, never the prototype's. Here even its brake calibration is
+  // invalid (angle_open beyond contact): EM1 holds, EM2 off, the servo at the end of its travel.
   LiftController<double> lc2(bad);
   Stream<double> s;
-  const auto c = lc2.step(s.next(), OperatorInput<double>{}, 0.004);
+  auto c = lc2.step(s.next(), OperatorInput<double>{}, 0.004);
   CHECK_FALSE(lc2.status().config_valid);
   CHECK(lc2.status().mode == Mode::kFault);
-  check_safe(c, LiftConfig<double>::prototype());
+  CHECK(lc2.status().fault.cause == FaultCause::kInvalidConfig);
+  CHECK(c.em1_mode == dualmotor::Em1Mode::kVelocity);
+  CHECK(c.em1_velocity == 0.0);
+  CHECK(c.em2_torque == 0.0);
+  CHECK(c.brake_angle == bad.brake.servo.angle_range);
+  CHECK(c.brake_torque == 0.0);
+  // Another robot whose calibration is valid (its caliper closes at 2.0 rad) but whose config
+  // is not: its own closed angle, not the prototype's 2.4 rad.
+  auto other = cfg;
+  other.brake.angle_max = 2.0;
+  other.brake.k = other.actuator.brake.max_torque / (2.0 - other.brake.angle_contact);
+  other.transfer_speed = 0.5;
+  LiftController<double> lc3(other);
+  for (int k = 0; k < 10; ++k) {
+    c = lc3.step(s.next(), OperatorInput<double>{}, 0.004);
+    CHECK(c.brake_angle == 2.0);
+    CHECK(c.brake_torque == Approx(other.brake.max_torque()));
+    CHECK(c.em1_velocity == 0.0);
+    CHECK(c.em2_torque == 0.0);
+  }
+  CHECK(lc3.status().mode == Mode::kFault);
+  CHECK_FALSE(lc3.issues().ok());
 }
 
 namespace {

@@ -25,7 +25,7 @@ S exercise() {
   acc += det.step(S(-1), S(0.2), S(1), S(0.004)) ? S(1) : S(0);
   const BrakeLaw<S> law(BrakeLawConfig<S>{}, p);
   acc += law.torque(S(80)).torque;
-  FallArrest<S> arrest(FallArrestConfig<S>::for_actuator(p), p, cal);
+  FallArrest<S> arrest(FallArrestConfig<S>{}, p, cal);
   arrest.start(S(-0.9), S(80));
   FallArrestInput<S> ai;
   ai.v0 = S(-0.9);
@@ -34,14 +34,14 @@ S exercise() {
   Weighing<S> w{WeighingConfig<S>{}};
   acc += w.step(S(0), S(700), true, S(0.004)).mass;
 
-  ModeFsm<S> fsm(FsmConfig<S>::for_actuator(p));
+  ModeFsm<S> fsm(FsmConfig<S>{}, FsmLimits<S>::for_actuator(p));
   GuardInputs<S> gi;
   const FsmOutcome o = fsm.handle(Event::kSwitchToAssistance, gi);
   char buf[128];
   acc += static_cast<S>(o.refusal.format(buf, sizeof buf));
   acc += static_cast<S>(write_mermaid(buf, sizeof buf));
 
-  SafetyMonitor<S> mon(SafetyConfig<S>::for_actuator(p), p);
+  SafetyMonitor<S> mon(SafetyConfig<S>{}, p);
   Measurements<S> m;
   acc += mon.step(m, S(0.004)).active() ? S(1) : S(0);
   acc += safe_command(cal).brake_angle;

@@ -180,7 +180,7 @@ def test_fall_detector_and_weighing():
 
 # ---- FSM, safety, lift controller ---------------------------------------------------------------
 def test_fsm_refuses_assistance_without_a_mass_and_says_why():
-    fsm = dm.ModeFsm(dm.FsmConfig.for_actuator(dm.prototype_params()))
+    fsm = dm.ModeFsm(dm.FsmConfig(), dm.FsmLimits.for_actuator(dm.prototype_params()))
     o = fsm.handle(dm.Event.SWITCH_TO_ASSISTANCE, dm.GuardInputs(strap_force=100.0))
     assert not o.accepted and o.refusal.code == dm.RefusalCode.MASS_UNKNOWN
     assert "patient mass unknown" in o.refusal.message
@@ -203,7 +203,7 @@ def _measurements(t, force=700.0):
 
 def test_safety_monitor_latches_nan_with_the_field():
     p = dm.prototype_params()
-    s = dm.SafetyMonitor(dm.SafetyConfig.for_actuator(p), p)
+    s = dm.SafetyMonitor(dm.SafetyConfig(), p)
     assert not s.step(_measurements(0.004), 0.004).active
     f = s.step(_measurements(0.008, force=math.nan), 0.004)
     assert f.cause == dm.FaultCause.NON_FINITE and f.field == dm.MeasurementField.FORCE

@@ -36,6 +36,65 @@ class AntiWindup:
     def __or__(self, other: Union[int, AntiWindup]) -> int: ...
     def __and__(self, other: Union[int, AntiWindup]) -> int: ...
 
+class ArrestLaw:
+    """
+    Which law decides the brake torque in an arrest.
+
+    Members:
+
+      PAPER : The paper's law with a fixed a_d
+
+      PLANNER : ArrestPlanner: keeps the height budget
+    """
+    PAPER: ClassVar[ArrestLaw]
+    PLANNER: ClassVar[ArrestLaw]
+    __members__: ClassVar[Dict[str, ArrestLaw]]
+    def __init__(self, value: int) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+    def __int__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __or__(self, other: Union[int, ArrestLaw]) -> int: ...
+    def __and__(self, other: Union[int, ArrestLaw]) -> int: ...
+
+class ArrestStatus:
+    """
+    What the arrest planner could plan.
+
+    Members:
+
+      WITHIN_BUDGET
+
+      NEEDS_TOLERABLE
+
+      NEEDS_ABOVE_TOLERABLE
+
+      CANNOT_KEEP_BUDGET
+
+      INVALID_INPUT
+    """
+    WITHIN_BUDGET: ClassVar[ArrestStatus]
+    NEEDS_TOLERABLE: ClassVar[ArrestStatus]
+    NEEDS_ABOVE_TOLERABLE: ClassVar[ArrestStatus]
+    CANNOT_KEEP_BUDGET: ClassVar[ArrestStatus]
+    INVALID_INPUT: ClassVar[ArrestStatus]
+    __members__: ClassVar[Dict[str, ArrestStatus]]
+    def __init__(self, value: int) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+    def __int__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __or__(self, other: Union[int, ArrestStatus]) -> int: ...
+    def __and__(self, other: Union[int, ArrestStatus]) -> int: ...
+
 class Em1Mode:
     """
     Which EM1 set-point is active.
@@ -119,6 +178,31 @@ class Event:
     def __or__(self, other: Union[int, Event]) -> int: ...
     def __and__(self, other: Union[int, Event]) -> int: ...
 
+class FallDetectorKind:
+    """
+    Which fall detector the lift uses.
+
+    Members:
+
+      PAPER_SPEED : Speed beyond v_detect (paper)
+
+      PREDICTIVE : Speed, predicted speed, strap force
+    """
+    PAPER_SPEED: ClassVar[FallDetectorKind]
+    PREDICTIVE: ClassVar[FallDetectorKind]
+    __members__: ClassVar[Dict[str, FallDetectorKind]]
+    def __init__(self, value: int) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+    def __int__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __or__(self, other: Union[int, FallDetectorKind]) -> int: ...
+    def __and__(self, other: Union[int, FallDetectorKind]) -> int: ...
+
 class FallPhase:
     """
     Phase of the fall arrest.
@@ -149,6 +233,37 @@ class FallPhase:
     def __hash__(self) -> int: ...
     def __or__(self, other: Union[int, FallPhase]) -> int: ...
     def __and__(self, other: Union[int, FallPhase]) -> int: ...
+
+class FallRule:
+    """
+    Which detection rule fired.
+
+    Members:
+
+      NONE
+
+      SPEED
+
+      PREDICTIVE
+
+      STRAP_FORCE
+    """
+    NONE: ClassVar[FallRule]
+    SPEED: ClassVar[FallRule]
+    PREDICTIVE: ClassVar[FallRule]
+    STRAP_FORCE: ClassVar[FallRule]
+    __members__: ClassVar[Dict[str, FallRule]]
+    def __init__(self, value: int) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+    def __int__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __or__(self, other: Union[int, FallRule]) -> int: ...
+    def __and__(self, other: Union[int, FallRule]) -> int: ...
 
 class FaultCause:
     """
@@ -865,6 +980,84 @@ class ActuatorParams:
     def validate(self) -> List[str]:
         """
         Every problem as a message naming the field, its value and the valid range (empty list when valid).
+        """
+
+class ArrestPlannerTuning:
+    """
+    What a person tunes in the arrest planner.
+    """
+    def __copy__(self) -> ArrestPlannerTuning: ...
+    def __deepcopy__(self, arg0: dict) -> ArrestPlannerTuning: ...
+    def __eq__(self, arg0: object) -> bool: ...
+    def __init__(self, **kwargs: Any) -> None:
+        """
+        Keyword construction; omitted fields keep their defaults.
+        """
+    def __repr__(self) -> str: ...
+    @property
+    def a_absolute(self) -> float:
+        """
+        Never more than [m/s^2]
+        """
+    @a_absolute.setter
+    def a_absolute(self, value: float) -> None: ...
+    @property
+    def a_min(self) -> float:
+        """
+        Gentlest planned deceleration [m/s^2]
+        """
+    @a_min.setter
+    def a_min(self, value: float) -> None: ...
+    @property
+    def a_preferred(self) -> float:
+        """
+        Comfortable deceleration [m/s^2]
+        """
+    @a_preferred.setter
+    def a_preferred(self, value: float) -> None: ...
+    @property
+    def a_tolerable(self) -> float:
+        """
+        Tolerable deceleration [m/s^2]
+        """
+    @a_tolerable.setter
+    def a_tolerable(self, value: float) -> None: ...
+    @property
+    def budget(self) -> float:
+        """
+        Height budget from the onset [m]
+        """
+    @budget.setter
+    def budget(self, value: float) -> None: ...
+    @property
+    def distance_margin(self) -> float:
+        """
+        Kept out of the budget [m]
+        """
+    @distance_margin.setter
+    def distance_margin(self, value: float) -> None: ...
+    @staticmethod
+    def from_dict(data: dict) -> ArrestPlannerTuning:
+        """
+        Builds an instance from a dict made by to_dict (unknown keys: TypeError).
+        """
+    @property
+    def iterations(self) -> int:
+        """
+        Bisection iterations [-]
+        """
+    @iterations.setter
+    def iterations(self, value: int) -> None: ...
+    @property
+    def mass_margin(self) -> float:
+        """
+        Plan for m (1 + margin) [-]
+        """
+    @mass_margin.setter
+    def mass_margin(self, value: float) -> None: ...
+    def to_dict(self) -> dict:
+        """
+        The fields as a (nested) dict of plain Python values.
         """
 
 class AssistanceStats:
@@ -2233,9 +2426,9 @@ class FallArrest:
         """
         Back to Idle.
         """
-    def start(self, v_detect: float, mass: float, brake_angle: float = ...) -> None:
+    def start(self, v_detect: float, mass: float, x_det: float = ..., lost: float = ...) -> None:
         """
-        Starts braking: speed at detection (< 0) [m/s], patient mass [kg], current servo angle [rad] (< 0: open).
+        Starts braking: speed at detection (< 0) [m/s], patient mass [kg], output position at detection [m], height already lost since the fall's onset [m].
         """
     def step(self, inputs: FallArrestInput, dt: float) -> FallArrestOutput:
         """
@@ -2259,19 +2452,19 @@ class FallArrestConfig:
         Raises ValueError listing every problem (field, value, valid range) when invalid.
         """
     @property
-    def em1_max_accel(self) -> float:
+    def em1_accel_fraction(self) -> float:
         """
-        EM1 accel in HF [rad/s^2]
+        Share of EM1's peak torque for its own acceleration [-]
         """
-    @em1_max_accel.setter
-    def em1_max_accel(self, value: float) -> None: ...
+    @em1_accel_fraction.setter
+    def em1_accel_fraction(self, value: float) -> None: ...
     @property
-    def em1_speed(self) -> float:
+    def em1_speed_fraction(self) -> float:
         """
-        EM1 downward speed [rad/s]
+        EM1 downward speed, fraction of its no-load speed [-]
         """
-    @em1_speed.setter
-    def em1_speed(self, value: float) -> None: ...
+    @em1_speed_fraction.setter
+    def em1_speed_fraction(self, value: float) -> None: ...
     @property
     def em2_feedforward(self) -> bool:
         """
@@ -2279,11 +2472,6 @@ class FallArrestConfig:
         """
     @em2_feedforward.setter
     def em2_feedforward(self, value: bool) -> None: ...
-    @staticmethod
-    def for_actuator(params: ActuatorParams) -> FallArrestConfig:
-        """
-        EM1 speed and acceleration from the actuator's EM1.
-        """
     @staticmethod
     def from_dict(data: dict) -> FallArrestConfig:
         """
@@ -2310,6 +2498,13 @@ class FallArrestConfig:
         """
     @max_braking_time.setter
     def max_braking_time(self, value: float) -> None: ...
+    @property
+    def method(self) -> ArrestLaw:
+        """
+        ArrestLaw: PAPER or PLANNER
+        """
+    @method.setter
+    def method(self, value: ArrestLaw) -> None: ...
     @property
     def rest_time(self) -> float:
         """
@@ -3581,10 +3776,61 @@ class FrictionSweepOptions:
 
 class FsmConfig:
     """
-    Guard limits of the mode FSM.
+    What a person tunes in the FSM's guards.
     """
     def __copy__(self) -> FsmConfig: ...
     def __deepcopy__(self, arg0: dict) -> FsmConfig: ...
+    def __eq__(self, arg0: object) -> bool: ...
+    def __init__(self, **kwargs: Any) -> None:
+        """
+        Keyword construction; omitted fields keep their defaults.
+        """
+    def __repr__(self) -> str: ...
+    def check(self) -> None:
+        """
+        Raises ValueError listing every problem (field, value, valid range) when invalid.
+        """
+    @staticmethod
+    def from_dict(data: dict) -> FsmConfig:
+        """
+        Builds an instance from a dict made by to_dict (unknown keys: TypeError).
+        """
+    @property
+    def mass_max(self) -> float:
+        """
+        Heaviest patient [kg] (capped by HF)
+        """
+    @mass_max.setter
+    def mass_max(self, value: float) -> None: ...
+    @property
+    def mass_min(self) -> float:
+        """
+        Lightest patient [kg]
+        """
+    @mass_min.setter
+    def mass_min(self, value: float) -> None: ...
+    @property
+    def max_switch_speed(self) -> float:
+        """
+        |v0| for Assistance [m/s]
+        """
+    @max_switch_speed.setter
+    def max_switch_speed(self, value: float) -> None: ...
+    def to_dict(self) -> dict:
+        """
+        The fields as a (nested) dict of plain Python values.
+        """
+    def validate(self) -> List[str]:
+        """
+        Every problem as a message naming the field, its value and the valid range (empty list when valid).
+        """
+
+class FsmLimits:
+    """
+    Guard limits derived from the actuator.
+    """
+    def __copy__(self) -> FsmLimits: ...
+    def __deepcopy__(self, arg0: dict) -> FsmLimits: ...
     def __eq__(self, arg0: object) -> bool: ...
     def __init__(self, **kwargs: Any) -> None:
         """
@@ -3598,17 +3844,13 @@ class FsmConfig:
         """
     @brake_force.setter
     def brake_force(self, value: float) -> None: ...
-    def check(self) -> None:
-        """
-        Raises ValueError listing every problem (field, value, valid range) when invalid.
-        """
     @staticmethod
-    def for_actuator(params: ActuatorParams) -> FsmConfig:
+    def for_actuator(params: ActuatorParams, config: FsmConfig = ...) -> FsmLimits:
         """
         Limits computed from the actuator's capabilities.
         """
     @staticmethod
-    def from_dict(data: dict) -> FsmConfig:
+    def from_dict(data: dict) -> FsmLimits:
         """
         Builds an instance from a dict made by to_dict (unknown keys: TypeError).
         """
@@ -3636,31 +3878,13 @@ class FsmConfig:
     @property
     def mass_max(self) -> float:
         """
-        Heaviest patient [kg]
+        Heaviest patient accepted [kg]
         """
     @mass_max.setter
     def mass_max(self, value: float) -> None: ...
-    @property
-    def mass_min(self) -> float:
-        """
-        Lightest patient [kg]
-        """
-    @mass_min.setter
-    def mass_min(self, value: float) -> None: ...
-    @property
-    def max_switch_speed(self) -> float:
-        """
-        |v0| for Assistance [m/s]
-        """
-    @max_switch_speed.setter
-    def max_switch_speed(self, value: float) -> None: ...
     def to_dict(self) -> dict:
         """
         The fields as a (nested) dict of plain Python values.
-        """
-    def validate(self) -> List[str]:
-        """
-        Every problem as a message naming the field, its value and the valid range (empty list when valid).
         """
 
 class FsmOutcome:
@@ -3990,10 +4214,17 @@ class LiftConfig:
     @property
     def detector(self) -> FallDetectorConfig:
         """
-        FallDetectorConfig
+        FallDetectorConfig (paper)
         """
     @detector.setter
     def detector(self, value: FallDetectorConfig) -> None: ...
+    @property
+    def detector_kind(self) -> FallDetectorKind:
+        """
+        FallDetectorKind in use
+        """
+    @detector_kind.setter
+    def detector_kind(self, value: FallDetectorKind) -> None: ...
     @property
     def em2_release_time(self) -> float:
         """
@@ -4001,6 +4232,11 @@ class LiftConfig:
         """
     @em2_release_time.setter
     def em2_release_time(self, value: float) -> None: ...
+    @staticmethod
+    def for_actuator(params: ActuatorParams, algorithm: ForceAlgorithm = ...) -> LiftConfig:
+        """
+        A complete configuration for any valid actuator (limits derived from it).
+        """
     @property
     def force(self) -> ForceControlConfig:
         """
@@ -4020,6 +4256,20 @@ class LiftConfig:
         """
     @fsm.setter
     def fsm(self, value: FsmConfig) -> None: ...
+    @property
+    def planner(self) -> ArrestPlannerTuning:
+        """
+        ArrestPlannerTuning (ArrestLaw.PLANNER)
+        """
+    @planner.setter
+    def planner(self, value: ArrestPlannerTuning) -> None: ...
+    @property
+    def predictive(self) -> PredictiveFallDetectorConfig:
+        """
+        PredictiveFallDetectorConfig
+        """
+    @predictive.setter
+    def predictive(self, value: PredictiveFallDetectorConfig) -> None: ...
     @staticmethod
     def prototype(algorithm: ForceAlgorithm = ...) -> LiftConfig:
         """
@@ -4106,6 +4356,10 @@ class LiftController:
         ValueError when config is invalid.
         """
     def __repr__(self) -> str: ...
+    def arrest_feasibility(self, mass: float) -> dict:
+        """
+        The fall-arrest interlock's verdict for a patient mass [kg].
+        """
     @property
     def config(self) -> LiftConfig:
         """
@@ -4156,6 +4410,27 @@ class LiftStatus:
         """
     def __repr__(self) -> str: ...
     @property
+    def arrest_a_d(self) -> float:
+        """
+        Planner: deceleration [m/s^2]
+        """
+    @arrest_a_d.setter
+    def arrest_a_d(self, value: float) -> None: ...
+    @property
+    def arrest_status(self) -> ArrestStatus:
+        """
+        Planner: ArrestStatus
+        """
+    @arrest_status.setter
+    def arrest_status(self, value: ArrestStatus) -> None: ...
+    @property
+    def arrest_stop_distance(self) -> float:
+        """
+        Planner: predicted stop from the onset [m]
+        """
+    @arrest_stop_distance.setter
+    def arrest_stop_distance(self, value: float) -> None: ...
+    @property
     def brake_angle_estimate(self) -> float:
         """
         Servo estimate [rad]
@@ -4197,6 +4472,20 @@ class LiftStatus:
         """
     @detection.setter
     def detection(self, value: FallDetection) -> None: ...
+    @property
+    def detection_height_lost(self) -> float:
+        """
+        Height lost from the onset to the detection [m]
+        """
+    @detection_height_lost.setter
+    def detection_height_lost(self, value: float) -> None: ...
+    @property
+    def detection_rule(self) -> FallRule:
+        """
+        FallRule that fired
+        """
+    @detection_rule.setter
+    def detection_rule(self, value: FallRule) -> None: ...
     @property
     def em2_feedback_force(self) -> float:
         """
@@ -4345,7 +4634,7 @@ class LiftStatus:
     @property
     def time(self) -> int:
         """
-        Measurement time [s]
+        Measurement time, integer [us]
         """
     @time.setter
     def time(self, value: int) -> None: ...
@@ -4912,7 +5201,7 @@ class ModeFsm:
     """
     Table-driven mode FSM with guards that give reasons.
     """
-    def __init__(self, config: FsmConfig = ...) -> None: ...
+    def __init__(self, config: FsmConfig = ..., limits: FsmLimits = ...) -> None: ...
     def __repr__(self) -> str: ...
     def check(self, guard: Guard, event: Event, inputs: GuardInputs) -> Refusal:
         """
@@ -5917,6 +6206,169 @@ class PlantConfig:
         Every problem as a message naming the field, its value and the valid range (empty list when valid).
         """
 
+class PredictiveFallDetectorConfig:
+    """
+    The predictive fall detector's rules.
+    """
+    def __copy__(self) -> PredictiveFallDetectorConfig: ...
+    def __deepcopy__(self, arg0: dict) -> PredictiveFallDetectorConfig: ...
+    def __eq__(self, arg0: object) -> bool: ...
+    def __init__(self, **kwargs: Any) -> None:
+        """
+        Keyword construction; omitted fields keep their defaults.
+        """
+    def __repr__(self) -> str: ...
+    @property
+    def accel_cutoff(self) -> float:
+        """
+        Acceleration low-pass cutoff [Hz]
+        """
+    @accel_cutoff.setter
+    def accel_cutoff(self, value: float) -> None: ...
+    def check(self) -> None:
+        """
+        Raises ValueError listing every problem (field, value, valid range) when invalid.
+        """
+    @property
+    def debounce_time(self) -> float:
+        """
+        Counted time [s]
+        """
+    @debounce_time.setter
+    def debounce_time(self, value: float) -> None: ...
+    @property
+    def force_accel(self) -> float:
+        """
+        Accelerating down at least [m/s^2]
+        """
+    @force_accel.setter
+    def force_accel(self, value: float) -> None: ...
+    @property
+    def force_fraction(self) -> float:
+        """
+        Strap force fraction of the weight [-]
+        """
+    @force_fraction.setter
+    def force_fraction(self, value: float) -> None: ...
+    @property
+    def force_max_age(self) -> float:
+        """
+        Oldest load-cell sample used [s]
+        """
+    @force_max_age.setter
+    def force_max_age(self, value: float) -> None: ...
+    @property
+    def force_rate(self) -> float:
+        """
+        Rising at least (weights per second) [1/s]
+        """
+    @force_rate.setter
+    def force_rate(self, value: float) -> None: ...
+    @property
+    def force_rule(self) -> bool:
+        """
+        Enable the strap-force rule
+        """
+    @force_rule.setter
+    def force_rule(self, value: bool) -> None: ...
+    @property
+    def force_speed(self) -> float:
+        """
+        Moving down at least [m/s]
+        """
+    @force_speed.setter
+    def force_speed(self, value: float) -> None: ...
+    @property
+    def force_window(self) -> float:
+        """
+        Signature lasts [s]
+        """
+    @force_window.setter
+    def force_window(self, value: float) -> None: ...
+    @staticmethod
+    def from_dict(data: dict) -> PredictiveFallDetectorConfig:
+        """
+        Builds an instance from a dict made by to_dict (unknown keys: TypeError).
+        """
+    @property
+    def g(self) -> float:
+        """
+        Gravity (must equal the actuator's) [m/s^2]
+        """
+    @g.setter
+    def g(self, value: float) -> None: ...
+    @property
+    def hysteresis(self) -> float:
+        """
+        Hold band [m/s]
+        """
+    @hysteresis.setter
+    def hysteresis(self, value: float) -> None: ...
+    @property
+    def latency(self) -> float:
+        """
+        Brake latency looked ahead [s]
+        """
+    @latency.setter
+    def latency(self, value: float) -> None: ...
+    @property
+    def min_periods(self) -> int:
+        """
+        Consecutive periods [-]
+        """
+    @min_periods.setter
+    def min_periods(self, value: int) -> None: ...
+    @property
+    def onset_accel(self) -> float:
+        """
+        Acceleration marking the onset [m/s^2]
+        """
+    @onset_accel.setter
+    def onset_accel(self, value: float) -> None: ...
+    @property
+    def predictive_rule(self) -> bool:
+        """
+        Enable the predictive rule
+        """
+    @predictive_rule.setter
+    def predictive_rule(self, value: bool) -> None: ...
+    @property
+    def speed_rule(self) -> bool:
+        """
+        Enable the paper's speed rule
+        """
+    @speed_rule.setter
+    def speed_rule(self, value: bool) -> None: ...
+    def to_dict(self) -> dict:
+        """
+        The fields as a (nested) dict of plain Python values.
+        """
+    @property
+    def v_detect(self) -> float:
+        """
+        Speed rule threshold [m/s]
+        """
+    @v_detect.setter
+    def v_detect(self, value: float) -> None: ...
+    @property
+    def v_low(self) -> float:
+        """
+        Predictive rule: speed at least [m/s]
+        """
+    @v_low.setter
+    def v_low(self, value: float) -> None: ...
+    @property
+    def v_predicted(self) -> float:
+        """
+        Predicted speed at least [m/s]
+        """
+    @v_predicted.setter
+    def v_predicted(self, value: float) -> None: ...
+    def validate(self) -> List[str]:
+        """
+        Every problem as a message naming the field, its value and the valid range (empty list when valid).
+        """
+
 class Recorder:
     """
     Preallocated log of the simulation (fixed columns + extra ones).
@@ -6083,11 +6535,6 @@ class SafetyConfig:
         """
     @encoder_stale_periods.setter
     def encoder_stale_periods(self, value: int) -> None: ...
-    @staticmethod
-    def for_actuator(params: ActuatorParams) -> SafetyConfig:
-        """
-        force_max from the actuator's HF force.
-        """
     @property
     def force_margin(self) -> float:
         """
@@ -6096,12 +6543,12 @@ class SafetyConfig:
     @force_margin.setter
     def force_margin(self, value: float) -> None: ...
     @property
-    def force_max(self) -> float:
+    def force_max_factor(self) -> float:
         """
-        Load cell maximum [N]
+        Load cell maximum, times the HF peak force [-]
         """
-    @force_max.setter
-    def force_max(self, value: float) -> None: ...
+    @force_max_factor.setter
+    def force_max_factor(self, value: float) -> None: ...
     @staticmethod
     def from_dict(data: dict) -> SafetyConfig:
         """
@@ -7442,6 +7889,9 @@ class WeighingResult:
         """
     @valid.setter
     def valid(self, value: bool) -> None: ...
+
+NO_STAMP: int
+TICKS_PER_SECOND: int
 
 def algorithm_label(algorithm: ForceAlgorithm) -> str:
     """

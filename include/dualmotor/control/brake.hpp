@@ -30,6 +30,8 @@ struct ServoParams {
   S pulse_max_us = S(2500);     ///< pulse width at angle_range [us]
   S angle_range = S(4.712389);  ///< mechanical range, 270 deg [rad]
   S max_speed = S(8.055);       ///< slew rate the controller assumes, 60 deg / 0.13 s [rad/s]
+  S delay = S(0.02);            ///< dead time from a command to the start of motion [s]
+                                ///< (frame period + the servo's own latency; measure it)
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
@@ -37,7 +39,8 @@ struct ServoParams {
     v.range(section, "pulse_max_us", pulse_max_us, static_cast<double>(pulse_min_us),
             Validation::kInf, true, true, "must exceed pulse_min_us");
     v.positive(section, "angle_range", angle_range);
-    v.positive(section, "max_speed", max_speed);
+    v.range(section, "max_speed", max_speed, 0.0, 1000.0, true, false);
+    v.range(section, "delay", delay, 0.0, 2.0);
   }
 };
 

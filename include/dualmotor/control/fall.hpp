@@ -7,6 +7,7 @@
 
 #include <cstdint>
 
+#include "dualmotor/control/arrest_planner.hpp"
 #include "dualmotor/control/brake.hpp"
 #include "dualmotor/core/kinematics.hpp"
 #include "dualmotor/core/params.hpp"
@@ -208,34 +209,42 @@ inline const char* to_string(FallPhase p) noexcept {
   return "?";
 }
 
-/// Configuration of FallArrest.
+/// Which law decides the brake torque and the deceleration during an arrest.
+enum class ArrestLaw : std::uint8_t {
+  kPaper = 0,    ///< the paper's law: `tau_B = (r/R2) m (g + a_d)` with a fixed a_d
+  kPlanner = 1,  ///< ArrestPlanner: the lowest deceleration that keeps the height budget,
+                 ///< re-planned every period from the measured state and the brake's lag
+};
+
+/// Name of an ArrestLaw ("paper", "planner").
+constexpr const char* to_string(ArrestLaw l) noexcept {
+  return l == ArrestLaw::kPlanner ? "planner" : (l == ArrestLaw::kPaper ? "paper" : "?");
+}
+
+/// Configuration of FallArrest (what a person tunes; EM1's speed and acceleration follow from
+/// the actuator).
 template <typename S = double>
 struct FallArrestConfig {
-  BrakeLawConfig<S> law{};      ///< desired deceleration / max-force mode
-  S k = S(5);                   ///< EM2 speed-loop gain, `tau2 = k (v_ref - v0)` [N m s/m]
-  S em1_speed = S(750);         ///< EM1 downward speed while braking (magnitude) [rad/s]
-  S em1_max_accel = S(14000);   ///< EM1 acceleration it can follow in HF [rad/s^2]
-  S w2_stop = S(2);             ///< |w2| below which EM2 counts as stopped [rad/s]
-  S stop_time = S(0.02);        ///< ... for this long (the brake sticks) [s]
-  S v_rest = S(0.005);          ///< |v0| below which the output counts as at rest [m/s]
-  S rest_time = S(0.1);         ///< ... for this long, after EM1's ramp reached 0 [s]
-  S max_braking_time = S(1.5);  ///< after this long in Braking the brake closes fully [s]
-  bool em2_feedforward = true;  ///< add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking
+  ArrestLaw method = ArrestLaw::kPaper;  ///< the paper's law or the budget-keeping planner
+  BrakeLawConfig<S> law{};               ///< paper law: desired deceleration / max-force mode
+  S k = S(5);                            ///< EM2 speed-loop gain, `tau2 = k (v_ref - v0)` [N m s/m]
+  S em1_speed_fraction = S(0.95);        ///< EM1 downward speed while braking, of its no-load speed
+  S em1_accel_fraction = S(0.5);  ///< share of EM1's peak torque for its own acceleration [-]
+  S w2_stop = S(2);               ///< |w2| below which EM2 counts as stopped [rad/s]
+  S stop_time = S(0.02);          ///< ... for this long (the brake sticks) [s]
+  S v_rest = S(0.005);            ///< |v0| below which the output counts as at rest [m/s]
+  S rest_time = S(0.1);           ///< ... for this long, after EM1's ramp reached 0 [s]
+  S max_braking_time = S(1.5);    ///< after this long in Braking the brake closes fully [s]
+  bool em2_feedforward = true;    ///< add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking
 
-  /// Values for an actuator: EM1 at 95 % of its no-load speed, half of its peak torque for
-  /// accelerating its own inertia.
-  static FallArrestConfig for_actuator(const ActuatorParams<S>& p) noexcept {
-    FallArrestConfig c;
-    c.em1_speed = S(0.95) * p.em1.no_load_speed();
-    c.em1_max_accel = S(0.5) * p.em1.usable_peak_torque() / p.em1.inertia;
-    return c;
-  }
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
+    v.range(section, "method", static_cast<int>(method), 0.0, 1.0, false, false,
+            "0 = paper, 1 = planner");
     law.validate(v, section);
-    v.positive(section, "k", k);
-    v.non_negative(section, "em1_speed", em1_speed);
-    v.positive(section, "em1_max_accel", em1_max_accel);
+    v.range(section, "k", k, 0.0, 1e4, true, false);
+    v.range(section, "em1_speed_fraction", em1_speed_fraction, 0.0, 1.0);
+    v.range(section, "em1_accel_fraction", em1_accel_fraction, 0.0, 1.0, true, false);
     v.positive(section, "w2_stop", w2_stop);
     v.non_negative(section, "stop_time", stop_time);
     v.positive(section, "v_rest", v_rest);
@@ -256,6 +265,10 @@ struct FallArrestInput {
   S v0 = S(0);  ///< output speed [m/s]
   S w1 = S(0);  ///< EM1 speed [rad/s]
   S w2 = S(0);  ///< EM2 speed [rad/s]
+  S x0 = S(0);  ///< output position [m] (planner: height lost since detection)
+  /// The controller's one servo estimate (before this period's command). nullptr (the block
+  /// used on its own): FallArrest keeps its own estimate, starting open at start().
+  const ServoTracker<S>* servo = nullptr;
 };
 
 /// Commands and internal signals of FallArrest for one period.
@@ -273,38 +286,33 @@ struct FallArrestOutput {
   bool phase_changed = false;          ///< true in the period a new phase was entered
   bool em2_saturated = false;          ///< EM2 torque limited this period
   bool brake_saturated = false;        ///< the law asked for more than the brake can give
+  ArrestPlan<S> plan{};                ///< planner law: this period's plan (status kInvalidInput
+                                       ///< and zeros with the paper law)
 };
 
-/// The fall arrest sequence (paper §IV.C, Fig. "fallSequence" b-d).
-///
-/// - Braking: brake torque from BrakeLaw (servo angle from the calibration); EM2
-///   `tau2 = tau_ff + k (v_ref - v0)`, `v_ref = v_det + a_d (t - t_det)` ramping up to 0 from the
-///   detected speed `v_det < 0` (in max-force mode v_ref = 0). The feedforward
-///   `tau_ff = max(0, (r/R2) m (g + a_d) - tau_B,est)` (an addition to the paper's eq.
-///   (fallEM2Eq), on by default) lets EM2 take the share of the arrest torque the brake cannot
-///   give yet: the servo needs 0.1-0.2 s to close, and `tau_B,est` is the calibration's torque at
-///   the servo's rate-limited angle estimate (ServoTracker). EM1 is driven downward at
-///   `em1_speed`, which
-///   reduces `|w2| = |R2 (v0/r - w1/R1)|` faster. When `|w2| < w2_stop` for `stop_time` (the
-///   brake sticks), or after `max_braking_time`, go to HandOver.
-/// - HandOver: brake at angle_max (HF); EM1's set-point ramps from its measured speed to 0 at
-///   `min(R1 a_d / r, em1_max_accel)`, so the output decelerates at about a_d; EM2 keeps
-///   `k (v_ref - v0)` with `v_ref = r w1_ref / R1` (zero while the brake sticks, it only helps if
-///   the brake slips). When the ramp is at 0 and `|v0| < v_rest` for `rest_time`: Stopped.
-/// - Stopped: EM1 velocity 0, brake at angle_max, EM2 torque 0.
-/// @see paper eqs. (brake), (fallEM2Eq)
+/// The arrest sequence (paper §IV.C), one block: Braking (brake at the law's torque, EM2 speed
+/// loop along `v_ref`, EM1 downward), HandOver (brake fully closed once EM2 stopped; EM1 ramps
+/// the output to rest), Stopped. With ArrestLaw::kPlanner the brake torque, the deceleration
+/// and EM2's feedforward come from ArrestPlanner, re-planned every period from the measured
+/// speed, the height lost since the fall's onset and the servo estimate.
+/// @see paper eqs. (brake), (fallEM2)
 template <typename S = double>
 class FallArrest {
  public:
-  /// Builds the sequence for actuator `p` with brake calibration `cal`.
+  /// The block for actuator `p` with brake calibration `cal`; `planner` is the planner law's
+  /// configuration (derived by LiftModel; unused with the paper law).
   FallArrest(const FallArrestConfig<S>& cfg, const ActuatorParams<S>& p,
-             const BrakeCalibration<S>& cal) noexcept
+             const BrakeCalibration<S>& cal,
+             const ArrestPlannerConfig<S>& planner = ArrestPlannerConfig<S>{}) noexcept
       : cfg_(cfg),
         law_(cfg.law, p),
         kin_(p),
         cal_(cal),
+        planner_(planner),
         tau2_max_(p.em2.peak_torque),
-        servo_(cal.angle_open, cal.servo.max_speed) {}
+        em1_speed_(cfg.em1_speed_fraction * p.em1.no_load_speed()),
+        em1_max_accel_(cfg.em1_accel_fraction * p.em1.usable_peak_torque() / p.em1.inertia),
+        own_servo_(cal.angle_open, cal.servo.max_speed) {}
   /// Back to Idle.
   void reset() noexcept {
     phase_ = FallPhase::kIdle;
@@ -313,17 +321,23 @@ class FallArrest {
     v_det_ = S(0);
     mass_ = S(0);
     w1_ref_ = S(0);
+    v_ref_ = S(0);
+    a_plan_ = S(0);
+    x_det_ = S(0);
+    lost_det_ = S(0);
   }
-  /// Starts Braking from the detected speed `v_detect` [m/s] (< 0; a non-finite or non-negative
-  /// value is replaced by -0.9, the paper's threshold) with patient mass `mass` [kg] (a
-  /// non-finite or non-positive mass makes the brake fail closed at max torque).
-  /// `brake_angle` is where the servo is (estimated) at the start [rad], angle_open when
-  /// negative or non-finite.
-  void start(S v_detect, S mass, S brake_angle = S(-1)) noexcept {
+  /// Starts an arrest: speed at detection `v_detect` (< 0) [m/s], patient mass `mass` [kg]
+  /// (<= 0 or NaN: unknown, the brake closes fully), the output position at detection `x_det`
+  /// [m] and the height already lost between the fall's onset and the detection `lost` [m].
+  void start(S v_detect, S mass, S x_det = S(0), S lost = S(0)) noexcept {
     reset();
-    servo_.reset(brake_angle >= S(0) && is_finite(brake_angle) ? brake_angle : cal_.angle_open);
     v_det_ = (is_finite(v_detect) && v_detect < S(0)) ? v_detect : S(-0.9);
     mass_ = mass;
+    x_det_ = is_finite(x_det) ? x_det : S(0);
+    lost_det_ = (is_finite(lost) && lost > S(0)) ? lost : S(0);
+    v_ref_ = v_det_;
+    planner_.reset(S(0));
+    own_servo_.reset(cal_.angle_open);
     phase_ = FallPhase::kBraking;
   }
   /// One period. @rt_safe
@@ -339,24 +353,52 @@ class FallArrest {
         break;
       case FallPhase::kBraking: {
         t_ += h;
-        const BrakeLawOutput<S> b = law_.torque(mass_);
         const bool timeout = t_ >= cfg_.max_braking_time;
-        o.brake_saturated = b.saturated;
+        const bool planned = cfg_.method == ArrestLaw::kPlanner;
+        S wanted = S(0);  // brake-law torque before limiting [N m]
+        bool invalid = false;
+        if (planned) {
+          ArrestPlannerInput<S> pin;
+          pin.v0 = in.v0;
+          pin.height_lost = lost_det_ + (x_det_ - in.x0);
+          pin.mass = mass_;
+          pin.brake_torque =
+              cal_.torque_at(in.servo != nullptr ? in.servo->angle() : own_servo_.angle());
+          pin.time_since_detection = t_;
+          o.plan = planner_.step(pin, h);
+          invalid = o.plan.status == ArrestStatus::kInvalidInput;
+          o.brake_torque = invalid ? cal_.max_torque() : o.plan.brake_torque;
+          wanted = o.plan.force_target * kin_.r / kin_.R2;
+          o.brake_saturated = o.plan.status == ArrestStatus::kCannotKeepBudget;
+          a_plan_ = o.plan.a_d > S(0) ? o.plan.a_d : a_plan_;
+        } else {
+          const BrakeLawOutput<S> b = law_.torque(mass_);
+          o.brake_saturated = b.saturated;
+          o.brake_torque = b.torque;
+          wanted = b.torque_wanted;
+          invalid = b.invalid;
+        }
         if (timeout) {
           o.brake_torque = cal_.max_torque();
           o.brake_angle = cal_.angle_max;
         } else {
-          o.brake_torque = b.torque;
-          const BrakeAngle<S> a = cal_.angle_for(b.torque);
+          const BrakeAngle<S> a = cal_.angle_for(o.brake_torque);
           o.brake_angle = a.angle;
           o.brake_saturated = o.brake_saturated || a.saturated;
         }
-        const S vr = cfg_.law.max_force ? S(0) : v_det_ + cfg_.law.a_d * t_;
+        S vr = S(0);
+        if (planned) {
+          // The reference follows the planned deceleration from the detection speed.
+          v_ref_ += (a_plan_ > S(0) ? a_plan_ : S(0)) * h;
+          vr = v_ref_;
+        } else {
+          vr = cfg_.law.max_force ? S(0) : v_det_ + cfg_.law.a_d * t_;
+        }
         o.v_ref = vr < S(0) ? vr : S(0);
-        o.em1_velocity = -cfg_.em1_speed;
-        o.brake_torque_estimate = cal_.torque_at(servo_.step(o.brake_angle, h));
-        if (cfg_.em2_feedforward && !cfg_.law.max_force && !b.invalid) {
-          const S ff = b.torque_wanted - o.brake_torque_estimate;
+        o.em1_velocity = -em1_speed_;
+        o.brake_torque_estimate = cal_.torque_at(predict(in, o.brake_angle, h));
+        if (cfg_.em2_feedforward && (planned || !cfg_.law.max_force) && !invalid) {
+          const S ff = wanted - o.brake_torque_estimate;
           o.em2_feedforward = ff > S(0) ? ff : S(0);
         }
         em2_loop(in.v0, o);
@@ -365,16 +407,17 @@ class FallArrest {
         if ((still && phase_time_ >= cfg_.stop_time) || timeout) {
           phase_ = FallPhase::kHandOver;
           phase_time_ = S(0);
-          w1_ref_ = is_finite(in.w1) ? in.w1 : -cfg_.em1_speed;
+          w1_ref_ = is_finite(in.w1) ? in.w1 : -em1_speed_;
         }
         break;
       }
       case FallPhase::kHandOver: {
         t_ += h;
-        S rate = cfg_.em1_max_accel;  // max-force mode: as fast as EM1 can
-        if (!cfg_.law.max_force) {
-          const S wanted = kin_.R1 * cfg_.law.a_d / kin_.r;
-          if (wanted < rate) rate = wanted;
+        S rate = em1_max_accel_;  // max-force mode: as fast as EM1 can
+        const S a_d = cfg_.method == ArrestLaw::kPlanner ? a_plan_ : cfg_.law.a_d;
+        if (cfg_.method == ArrestLaw::kPlanner || !cfg_.law.max_force) {
+          const S w_rate = kin_.R1 * a_d / kin_.r;
+          if (w_rate > S(0) && w_rate < rate) rate = w_rate;
         }
         const S dw = rate * h;
         w1_ref_ = w1_ref_ < -dw ? w1_ref_ + dw : (w1_ref_ > dw ? w1_ref_ - dw : S(0));
@@ -382,7 +425,7 @@ class FallArrest {
         o.v_ref = kin_.em1_contribution(w1_ref_);
         o.brake_torque = cal_.max_torque();
         o.brake_angle = cal_.angle_max;
-        o.brake_torque_estimate = cal_.torque_at(servo_.step(o.brake_angle, h));
+        o.brake_torque_estimate = cal_.torque_at(predict(in, o.brake_angle, h));
         em2_loop(in.v0, o);
         const bool rest = w1_ref_ == S(0) && is_finite(in.v0) && std::abs(in.v0) < cfg_.v_rest;
         phase_time_ = rest ? phase_time_ + h : S(0);
@@ -407,12 +450,24 @@ class FallArrest {
   FallPhase phase() const noexcept { return phase_; }
   /// Time since start() [s].
   S elapsed() const noexcept { return t_; }
-  /// The detected speed the EM2 ramp starts from [m/s].
+  /// Speed at detection [m/s].
   S detected_speed() const noexcept { return v_det_; }
+  /// EM1's downward speed while braking [rad/s] (derived from the actuator).
+  S em1_speed() const noexcept { return em1_speed_; }
+  /// EM1's acceleration limit in HandOver [rad/s^2] (derived from the actuator).
+  S em1_max_accel() const noexcept { return em1_max_accel_; }
   /// The configuration.
   const FallArrestConfig<S>& config() const noexcept { return cfg_; }
 
  private:
+  // The servo estimate after this period's command: the controller's tracker moved towards
+  // `angle` over `h` (without changing it: the controller steps it once, after the output), or
+  // the block's own estimate when it runs on its own.
+  S predict(const FallArrestInput<S>& in, S angle, S h) noexcept {
+    if (in.servo == nullptr) return own_servo_.step(angle, h);
+    ServoTracker<S> t = *in.servo;
+    return t.step(angle, h);
+  }
   void em2_loop(S v0, FallArrestOutput<S>& o) const noexcept {
     // A non-finite speed gives a NaN request; clamp() maps NaN to the lower limit, which would
     // push downward: use 0 instead (the brake does the arresting).
@@ -431,14 +486,21 @@ class FallArrest {
   BrakeLaw<S> law_;
   Kinematics<S> kin_;
   BrakeCalibration<S> cal_;
+  ArrestPlanner<S> planner_;
   S tau2_max_;
-  ServoTracker<S> servo_;
+  S em1_speed_;
+  S em1_max_accel_;
   FallPhase phase_ = FallPhase::kIdle;
   S t_ = S(0);
   S phase_time_ = S(0);
   S v_det_ = S(0);
   S mass_ = S(0);
   S w1_ref_ = S(0);
+  S v_ref_ = S(0);
+  S a_plan_ = S(0);
+  S x_det_ = S(0);
+  S lost_det_ = S(0);
+  ServoTracker<S> own_servo_;
 };
 
 }  // namespace dualmotor

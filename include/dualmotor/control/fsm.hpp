@@ -181,6 +181,10 @@ enum class RefusalCode : std::uint8_t {
   kUnloadingOutOfRange = 8,  ///< unloading force (value) outside [lo, limit]
   kMassOutOfRange = 9,       ///< patient mass (value) outside [lo, limit]
   kFaultPersists = 10,       ///< the fault's cause is still present (value vs limit)
+  kArrestInfeasible = 11,    ///< a fall of this mass (value [kg]) could not be arrested within
+                             ///< the height budget at the tolerable deceleration; limit = the
+                             ///< largest mass that could [kg], lo = the distance needed [m]
+  kInvalidRequest = 12,      ///< the request code is not a Request value (value = the code)
 };
 
 /// Name of a refusal code.
@@ -208,6 +212,10 @@ constexpr const char* to_string(RefusalCode c) noexcept {
       return "mass_out_of_range";
     case RefusalCode::kFaultPersists:
       return "fault_persists";
+    case RefusalCode::kArrestInfeasible:
+      return "arrest_infeasible";
+    case RefusalCode::kInvalidRequest:
+      return "invalid_request";
   }
   return "?";
 }
@@ -217,16 +225,20 @@ struct Refusal {
   RefusalCode code = RefusalCode::kNone;  ///< reason
   Event event = Event::kStop;             ///< the refused event
   Mode mode = Mode::kTransfer;            ///< the mode it was refused in
-  double value = 0.0;                     ///< the offending quantity (units per code: N, kg, m/s)
-  double limit = 0.0;                     ///< the limit it violated (upper end for ranges)
-  double lo = 0.0;                        ///< lower end, for range refusals
+  float value = 0.0f;                     ///< the offending quantity (units per code: N, kg, m/s)
+  float limit = 0.0f;                     ///< the limit it violated (upper end for ranges)
+  float lo = 0.0f;                        ///< lower end, for range refusals (per code)
 
   /// True when this is a refusal (code != kNone).
   constexpr bool refused() const noexcept { return code != RefusalCode::kNone; }
 
   /// Writes a one-line message, e.g. "strap load 702 N exceeds the HS line's 579 N capacity",
-  /// into `buf` (no heap). @return the length the full message needs, like snprintf. @rt_safe
+  /// into `buf` (no heap). Host-side (uses snprintf); the firmware reports the code and numbers
+  /// and leaves the text to the host. @return the length the full message needs, like snprintf.
   int format(char* buf, std::size_t size) const noexcept {
+    const double fv = static_cast<double>(this->value);
+    const double fl = static_cast<double>(this->limit);
+    const double flo = static_cast<double>(this->lo);
     switch (code) {
       case RefusalCode::kNone:
         return std::snprintf(buf, size, "accepted");
@@ -238,7 +250,7 @@ struct Refusal {
                              to_string(mode));
       case RefusalCode::kStrapLoadExceedsHs:
         return std::snprintf(buf, size, "strap load %.0f N exceeds the HS line's %.0f N capacity",
-                             value, limit);
+                             fv, fl);
       case RefusalCode::kMassUnknown:
         return std::snprintf(buf, size,
                              "patient mass unknown: weigh the patient (output still in Transfer) "
@@ -247,67 +259,54 @@ struct Refusal {
         return std::snprintf(buf, size,
                              "patient weight %.0f N exceeds the brake's %.0f N capacity: a fall "
                              "could not be arrested",
-                             value, limit);
+                             fv, fl);
       case RefusalCode::kOutputMoving:
         return std::snprintf(buf, size,
                              "output moving at %.3f m/s, faster than the %.3f m/s allowed for a "
                              "mode change",
-                             value, limit);
+                             fv, fl);
       case RefusalCode::kLoadExceedsHold:
         return std::snprintf(buf, size,
                              "strap load %.0f N exceeds the %.0f N the closed brake and EM1 hold",
-                             value, limit);
+                             fv, fl);
       case RefusalCode::kUnloadingOutOfRange:
-        return std::snprintf(buf, size, "unloading force %.1f N outside [%.0f, %.0f] N", value, lo,
-                             limit);
+        return std::snprintf(buf, size, "unloading force %.1f N outside [%.0f, %.0f] N", fv, flo,
+                             fl);
       case RefusalCode::kMassOutOfRange:
-        return std::snprintf(buf, size, "patient mass %.1f kg outside [%.0f, %.0f] kg", value, lo,
-                             limit);
+        return std::snprintf(buf, size, "patient mass %.1f kg outside [%.0f, %.0f] kg", fv, flo,
+                             fl);
       case RefusalCode::kFaultPersists:
         return std::snprintf(buf, size,
                              "reset refused: the fault's cause is still present (%.6g, limit "
                              "%.6g)",
-                             value, limit);
+                             fv, fl);
+      case RefusalCode::kArrestInfeasible:
+        return std::snprintf(buf, size,
+                             "a fall of %.1f kg could not be arrested within the height budget at "
+                             "the tolerable deceleration (needs %.3f m; at most %.1f kg with this "
+                             "brake and servo)",
+                             fv, flo, fl);
+      case RefusalCode::kInvalidRequest:
+        return std::snprintf(buf, size, "request code %.0f is not a valid request", fv);
     }
     return std::snprintf(buf, size, "unknown refusal");
   }
 };
 
-/// Limits the guards use, computed from the actuator by for_actuator().
+/// What a person tunes in the guards (the limits that follow from the actuator are FsmLimits).
 template <typename S = double>
 struct FsmConfig {
-  S hs_capacity = S(580.5);      ///< HS line's continuous force R2 tau2_cont / r [N]
-  S hold_capacity = S(3118.2);   ///< min(HF max force, static brake force) [N]
-  S brake_force = S(2700);       ///< kinetic brake force R2 tau_B,max / r [N]
   S max_switch_speed = S(0.05);  ///< |v0| allowed when entering Assistance [m/s]
   S mass_min = S(20);            ///< lightest patient the lift accepts [kg]
-  S mass_max = S(272);           ///< heaviest patient (transfer requirement) [kg]
-  S g = kGravity<S>;             ///< gravitational acceleration [m/s^2]
+  S mass_max = S(272);           ///< heaviest patient (transfer requirement) [kg]; the limit in
+                                 ///< use is min(mass_max, what the HF line lifts)
 
-  /// Limits for actuator `p`. HS capacity uses EM2's CONTINUOUS torque: the strap load in
-  /// Assistance is held for minutes, and the peak torque is only available for short transients.
-  static FsmConfig for_actuator(const ActuatorParams<S>& p) noexcept {
-    const Capabilities<S> c = capabilities(p);
-    FsmConfig f;
-    f.hs_capacity = c.hs_nominal_force;
-    f.brake_force = c.brake_max_force;
-    const S hold = c.brake_max_force * p.brake.static_ratio;
-    f.hold_capacity = hold < c.hf_max_force ? hold : c.hf_max_force;
-    f.g = p.g;
-    const S m_hf = c.hf_max_force / p.g;
-    f.mass_max = m_hf < S(272) ? m_hf : S(272);
-    return f;
-  }
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
-    v.positive(section, "hs_capacity", hs_capacity);
-    v.positive(section, "hold_capacity", hold_capacity);
-    v.positive(section, "brake_force", brake_force);
-    v.non_negative(section, "max_switch_speed", max_switch_speed);
-    v.positive(section, "mass_min", mass_min);
-    v.range(section, "mass_max", mass_max, static_cast<double>(mass_min), Validation::kInf, true,
-            true, "must exceed mass_min");
-    v.range(section, "g", g, 0.0, 100.0, true, false);
+    v.range(section, "max_switch_speed", max_switch_speed, 0.0, 1.0);
+    v.range(section, "mass_min", mass_min, 1.0, 500.0, false, false);
+    v.range(section, "mass_max", mass_max, static_cast<double>(mass_min), 1000.0, true, false,
+            "must exceed mass_min and be at most 1000 kg");
   }
   /// Every invalid field.
   Validation validate() const noexcept {
@@ -317,17 +316,49 @@ struct FsmConfig {
   }
 };
 
+/// Limits the guards use that follow from the actuator: derived once (FsmLimits::for_actuator,
+/// done by LiftModel for the lift), never tuned by hand.
+template <typename S = double>
+struct FsmLimits {
+  S hs_capacity = S(580.5);     ///< HS line's continuous force R2 tau2_cont / r [N]
+  S hold_capacity = S(3118.2);  ///< min(HF max force, static brake force) [N]
+  S brake_force = S(2700);      ///< kinetic brake force R2 tau_B,max / r [N]
+  S mass_max = S(272);          ///< min(FsmConfig::mass_max, HF max force / g) [kg]
+  S g = kGravity<S>;            ///< gravitational acceleration (the actuator's) [m/s^2]
+
+  /// Limits for actuator `p` and tuning `cfg`. HS capacity uses EM2's CONTINUOUS torque: the
+  /// strap load in Assistance is held for minutes, and the peak torque is only available for
+  /// short transients.
+  static FsmLimits for_actuator(const ActuatorParams<S>& p,
+                                const FsmConfig<S>& cfg = FsmConfig<S>{}) noexcept {
+    const Capabilities<S> c = capabilities(p);
+    FsmLimits f;
+    f.hs_capacity = c.hs_nominal_force;
+    f.brake_force = c.brake_max_force;
+    const S hold = c.brake_max_force * p.brake.static_ratio;
+    f.hold_capacity = hold < c.hf_max_force ? hold : c.hf_max_force;
+    f.g = p.g;
+    const S m_hf = c.hf_max_force / p.g;
+    f.mass_max = m_hf < cfg.mass_max ? m_hf : cfg.mass_max;
+    return f;
+  }
+};
+
 /// The measured and requested quantities the guards look at.
 template <typename S = double>
 struct GuardInputs {
-  S strap_force = S(0);        ///< newest load-cell value [N]
-  S v0 = S(0);                 ///< output speed [m/s]
-  S mass = S(0);               ///< patient mass in use [kg]
-  bool mass_known = false;     ///< true when `mass` comes from a valid weighing or entry
-  S value = S(0);              ///< the request's value (unloading force [N], mass [kg])
-  bool fault_present = false;  ///< the safety monitor still sees a cause
-  S fault_value = S(0);        ///< that cause's value (for the message)
-  S fault_limit = S(0);        ///< that cause's limit (for the message)
+  S strap_force = S(0);         ///< newest load-cell value [N]
+  S v0 = S(0);                  ///< output speed [m/s]
+  S mass = S(0);                ///< patient mass in use [kg]
+  bool mass_known = false;      ///< true when `mass` comes from a valid weighing or entry
+  S value = S(0);               ///< the request's value (unloading force [N], mass [kg])
+  bool fault_present = false;   ///< the safety monitor still sees a cause
+  S fault_value = S(0);         ///< that cause's value (for the message)
+  S fault_limit = S(0);         ///< that cause's limit (for the message)
+  bool arrest_checked = false;  ///< the fall-arrest interlock evaluated `mass` (see below)
+  bool arrest_feasible = true;  ///< a fall of `mass` can be arrested within the budget
+  S arrest_distance = S(0);     ///< distance it would need at the tolerable deceleration [m]
+  S arrest_max_mass = S(0);     ///< largest mass that can be arrested within the budget [kg]
 };
 
 /// Result of ModeFsm::handle().
@@ -345,14 +376,16 @@ class ModeFsm {
  public:
   /// Uses the prototype's limits.
   ModeFsm() noexcept = default;
-  /// Uses `cfg` (should validate).
-  explicit ModeFsm(const FsmConfig<S>& cfg) noexcept : cfg_(cfg) {}
+  /// Uses tuning `cfg` (should validate) and the actuator's `limits`.
+  ModeFsm(const FsmConfig<S>& cfg, const FsmLimits<S>& limits) noexcept : cfg_(cfg), lim_(limits) {}
   /// Sets the mode to `m` (Transfer: the power-up mode).
   void reset(Mode m = Mode::kTransfer) noexcept { mode_ = m; }
   /// Current mode.
   Mode mode() const noexcept { return mode_; }
-  /// The limits.
+  /// The tuning.
   const FsmConfig<S>& config() const noexcept { return cfg_; }
+  /// The limits derived from the actuator.
+  const FsmLimits<S>& limits() const noexcept { return lim_; }
 
   /// Handles `event` with guard inputs `in`. @rt_safe
   FsmOutcome handle(Event event, const GuardInputs<S>& in) noexcept {
@@ -377,53 +410,57 @@ class ModeFsm {
 
   /// Evaluates guard `g` for `event` in the current mode; code kNone when it passes. @rt_safe
   Refusal check(Guard g, Event event, const GuardInputs<S>& in) const noexcept {
-    const double F = static_cast<double>(in.strap_force);
+    const float F = static_cast<float>(in.strap_force);
     switch (g) {
       case Guard::kNone:
         break;
       case Guard::kAssistanceAllowed: {
         // NaN-safe: every comparison is written so that NaN refuses.
-        if (!(in.strap_force <= cfg_.hs_capacity)) {
-          return make(RefusalCode::kStrapLoadExceedsHs, event, F, cfg_.hs_capacity, 0);
+        if (!(in.strap_force <= lim_.hs_capacity)) {
+          return make(RefusalCode::kStrapLoadExceedsHs, event, F, lim_.hs_capacity, 0);
         }
         if (!in.mass_known) {
-          return make(RefusalCode::kMassUnknown, event, static_cast<double>(in.mass), 0, 0);
+          return make(RefusalCode::kMassUnknown, event, static_cast<float>(in.mass), 0, 0);
         }
-        if (!(in.mass >= cfg_.mass_min && in.mass <= cfg_.mass_max)) {
-          return make(RefusalCode::kMassOutOfRange, event, static_cast<double>(in.mass),
-                      cfg_.mass_max, cfg_.mass_min);
+        if (!(in.mass >= cfg_.mass_min && in.mass <= lim_.mass_max)) {
+          return make(RefusalCode::kMassOutOfRange, event, static_cast<float>(in.mass),
+                      lim_.mass_max, cfg_.mass_min);
         }
-        if (!(in.mass * cfg_.g <= cfg_.brake_force)) {
-          return make(RefusalCode::kMassExceedsBrake, event, static_cast<double>(in.mass * cfg_.g),
-                      cfg_.brake_force, 0);
+        if (!(in.mass * lim_.g <= lim_.brake_force)) {
+          return make(RefusalCode::kMassExceedsBrake, event, static_cast<float>(in.mass * lim_.g),
+                      lim_.brake_force, 0);
         }
         if (!(std::abs(in.v0) <= cfg_.max_switch_speed)) {
-          return make(RefusalCode::kOutputMoving, event, static_cast<double>(in.v0),
+          return make(RefusalCode::kOutputMoving, event, static_cast<float>(in.v0),
                       cfg_.max_switch_speed, 0);
+        }
+        if (in.arrest_checked && !in.arrest_feasible) {
+          return make(RefusalCode::kArrestInfeasible, event, static_cast<float>(in.mass),
+                      in.arrest_max_mass, in.arrest_distance);
         }
         break;
       }
       case Guard::kTransferAllowed:
-        if (!(in.strap_force <= cfg_.hold_capacity)) {
-          return make(RefusalCode::kLoadExceedsHold, event, F, cfg_.hold_capacity, 0);
+        if (!(in.strap_force <= lim_.hold_capacity)) {
+          return make(RefusalCode::kLoadExceedsHold, event, F, lim_.hold_capacity, 0);
         }
         break;
       case Guard::kUnloadingInRange:
-        if (!(in.value >= S(0) && in.value <= cfg_.hs_capacity)) {
-          return make(RefusalCode::kUnloadingOutOfRange, event, static_cast<double>(in.value),
-                      cfg_.hs_capacity, 0);
+        if (!(in.value >= S(0) && in.value <= lim_.hs_capacity)) {
+          return make(RefusalCode::kUnloadingOutOfRange, event, static_cast<float>(in.value),
+                      lim_.hs_capacity, 0);
         }
         break;
       case Guard::kMassInRange:
-        if (!(in.value >= cfg_.mass_min && in.value <= cfg_.mass_max)) {
-          return make(RefusalCode::kMassOutOfRange, event, static_cast<double>(in.value),
-                      cfg_.mass_max, cfg_.mass_min);
+        if (!(in.value >= cfg_.mass_min && in.value <= lim_.mass_max)) {
+          return make(RefusalCode::kMassOutOfRange, event, static_cast<float>(in.value),
+                      lim_.mass_max, cfg_.mass_min);
         }
         break;
       case Guard::kFaultCleared:
         if (in.fault_present) {
-          return make(RefusalCode::kFaultPersists, event, static_cast<double>(in.fault_value),
-                      static_cast<double>(in.fault_limit), 0);
+          return make(RefusalCode::kFaultPersists, event, static_cast<float>(in.fault_value),
+                      static_cast<float>(in.fault_limit), 0);
         }
         break;
     }
@@ -431,18 +468,19 @@ class ModeFsm {
   }
 
  private:
-  Refusal make(RefusalCode c, Event e, double value, S limit, S lo) const noexcept {
+  Refusal make(RefusalCode c, Event e, float value, S limit, S lo) const noexcept {
     Refusal r;
     r.code = c;
     r.event = e;
     r.mode = mode_;
     r.value = value;
-    r.limit = static_cast<double>(limit);
-    r.lo = static_cast<double>(lo);
+    r.limit = static_cast<float>(limit);
+    r.lo = static_cast<float>(lo);
     return r;
   }
 
   FsmConfig<S> cfg_{};
+  FsmLimits<S> lim_{};
   Mode mode_ = Mode::kTransfer;
 };
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 /// @file
-/// The lift controller: the mode FSM, the per-mode controllers (transfer, assistance force
-/// control, fall arrest, fall recovery, safe hold), weighing and the safety monitor, composed
-/// into one `step(measurements, operator input) -> command` per control period. Every command
+/// The lift controller: the safety monitor, the mode FSM and the mode blocks (lift_modes.hpp),
+/// composed into one `step(measurements, operator input) -> command` per control period, over a
+/// constant LiftModel derived once from the configuration (lift_model.hpp). Every command
 /// leaves through one output stage that guarantees finiteness and limits and reports limiting.
 
 #include <cstdint>
@@ -13,6 +13,8 @@
 #include "dualmotor/control/fall.hpp"
 #include "dualmotor/control/force_control.hpp"
 #include "dualmotor/control/fsm.hpp"
+#include "dualmotor/control/lift_model.hpp"
+#include "dualmotor/control/lift_modes.hpp"
 #include "dualmotor/control/safety.hpp"
 #include "dualmotor/control/weighing.hpp"
 #include "dualmotor/core/kinematics.hpp"
@@ -44,95 +46,11 @@ struct OperatorInput {
                  ///< used while no Up/Down is latched; outside the range it is limited
 };
 
-/// Bits of LiftStatus::saturation: which command or set-point was limited this period.
-enum SaturationFlag : std::uint32_t {
-  kSatNone = 0,                   ///< nothing limited
-  kSatEm2Torque = 1u << 0,        ///< output stage: |em2_torque| limited to em2.peak_torque
-  kSatEm1Velocity = 1u << 1,      ///< output stage: |em1_velocity| limited to EM1 no-load speed
-  kSatBrakeAngle = 1u << 2,       ///< output stage: brake angle limited to [open, max]
-  kSatBrakeTorque = 1u << 3,      ///< output stage: brake torque limited to [0, max]
-  kSatNonFinite = 1u << 4,        ///< output stage: a non-finite command replaced (safe state)
-  kSatForceController = 1u << 5,  ///< the force controller limited its EM2 torque
-  kSatBrakeLaw = 1u << 6,         ///< the brake law asked for more than the brake gives
-  kSatArrestEm2 = 1u << 7,        ///< the arrest's EM2 speed loop hit EM2's peak torque
-  kSatJog = 1u << 8,              ///< jog outside [-1, 1] or non-finite
-  kSatRecoverySpeed = 1u << 9,    ///< the recovery position loop hit recovery_speed
-  kSatEm1Torque = 1u << 10,       ///< output stage: |em1_torque| limited
-};
-
 /// Where the patient mass in use comes from.
 enum class MassSource : std::uint8_t {
   kNone = 0,      ///< unknown
   kWeighed = 1,   ///< a valid weighing in Transfer, larger than any since reset / last entry
   kOperator = 2,  ///< entered with Request::kSetPatientMass
-};
-
-/// Everything the lift controller needs. Build one with prototype() and adjust.
-template <typename S = double>
-struct LiftConfig {
-  ActuatorParams<S> actuator = prototype_params<S>();  ///< the actuator
-  ForceAlgorithm algorithm = ForceAlgorithm::kDob;     ///< preset `force` was built from (reported)
-  ForceControlConfig<S> force{};                       ///< assistance force controller
-  BrakeCalibration<S> brake{};                         ///< servo angle <-> brake torque
-  FallDetectorConfig<S> detector{};                    ///< fall detection
-  FallArrestConfig<S> arrest{};                        ///< arrest sequence (a_d, EM2 gain k, ...)
-  WeighingConfig<S> weighing{};                        ///< patient weighing in Transfer
-  SafetyConfig<S> safety{};                            ///< measurement checks
-  FsmConfig<S> fsm{};                                  ///< guard limits
-  S transfer_speed = S(0.04);                          ///< Transfer speed at jog = 1 [m/s]
-  S recovery_speed = S(0.04);                          ///< FallRecovery's speed limit [m/s]
-  S recovery_gain = S(2);                              ///< FallRecovery position loop gain [1/s]
-  S recovery_tolerance = S(0.005);                     ///< |x0 - target| counted as arrived [m]
-  S recovery_settle = S(0.2);     ///< arrived and still for this long: RecoveryDone [s]
-  S unloading_force = S(200);     ///< unloading force after reset [N] (paper: 200 N)
-  S unloading_rate = S(400);      ///< rate limit of the unloading force set-point [N/s]
-  S brake_settle_time = S(0.05);  ///< wait after the servo estimate reached its target [s]
-  S em2_release_time = S(0.2);    ///< ramp of EM2's torque to 0 once the brake holds [s]
-
-  /// The prototype: actuator, brake calibration, limits and the force-controller preset `a`.
-  static LiftConfig prototype(ForceAlgorithm a = ForceAlgorithm::kDob) noexcept {
-    LiftConfig c;
-    c.algorithm = a;
-    c.actuator = prototype_params<S>();
-    c.force = ForceControlConfig<S>::preset(a, c.actuator);
-    c.brake = BrakeCalibration<S>::for_brake(c.actuator.brake);
-    c.arrest = FallArrestConfig<S>::for_actuator(c.actuator);
-    c.safety = SafetyConfig<S>::for_actuator(c.actuator);
-    c.fsm = FsmConfig<S>::for_actuator(c.actuator);
-    c.weighing.g = c.actuator.g;
-    return c;
-  }
-
-  /// Every invalid field of every part, plus cross-checks between parts.
-  Validation validate() const noexcept {
-    Validation v = actuator.validate();
-    v.merge(force.validate());
-    brake.validate(v, "lift.brake");
-    detector.validate(v, "lift.detector");
-    arrest.validate(v, "lift.arrest");
-    weighing.validate(v, "lift.weighing");
-    safety.validate(v, "lift.safety");
-    fsm.validate(v, "lift.fsm");
-    const S hf_speed = actuator.em1.no_load_speed() * actuator.r / actuator.R1;
-    v.range("lift", "transfer_speed", transfer_speed, 0.0, static_cast<double>(hf_speed), true,
-            false, "must not exceed EM1's no-load output speed");
-    v.range("lift", "recovery_speed", recovery_speed, 0.0, static_cast<double>(hf_speed), true,
-            false, "must not exceed EM1's no-load output speed");
-    v.positive("lift", "recovery_gain", recovery_gain);
-    v.positive("lift", "recovery_tolerance", recovery_tolerance);
-    v.non_negative("lift", "recovery_settle", recovery_settle);
-    v.range("lift", "unloading_force", unloading_force, 0.0, static_cast<double>(fsm.hs_capacity),
-            false, false, "must lie in [0, fsm.hs_capacity]");
-    v.positive("lift", "unloading_rate", unloading_rate);
-    v.non_negative("lift", "brake_settle_time", brake_settle_time);
-    v.positive("lift", "em2_release_time", em2_release_time);
-    v.range("lift.arrest", "em1_speed", arrest.em1_speed, 0.0,
-            static_cast<double>(actuator.em1.no_load_speed()), false, false,
-            "must not exceed EM1's no-load speed");
-    v.range("lift.weighing", "g", weighing.g, static_cast<double>(actuator.g),
-            static_cast<double>(actuator.g), false, false, "must equal actuator.g");
-    return v;
-  }
 };
 
 /// What the controller did this period, for the UI and for logging.
@@ -166,44 +84,53 @@ struct LiftStatus {
   S brake_angle_estimate = S(0);            ///< servo angle estimate (rate-limited commands) [rad]
   FallPhase fall_phase = FallPhase::kIdle;  ///< arrest phase
   FallDetection<S> detection{};             ///< the last fall detection (kept until reset())
-  S recovery_target = S(0);                 ///< FallRecovery target height [m]
-  bool engaging = false;                    ///< a mode change's brake sequence is in progress
-  std::uint32_t saturation = kSatNone;      ///< SaturationFlag bits of this period
+  FallRule detection_rule = FallRule::kNone;  ///< the rule that fired it
+  S detection_height_lost = S(0);  ///< height lost from the fall's onset to the detection [m]
+  ArrestStatus arrest_status = ArrestStatus::kInvalidInput;  ///< planner law: this period's plan
+  S arrest_a_d = S(0);                  ///< planner law: planned deceleration [m/s^2]
+  S arrest_stop_distance = S(0);        ///< planner law: predicted stop from the onset [m]
+  S recovery_target = S(0);             ///< FallRecovery target height [m]
+  bool engaging = false;                ///< a mode change's brake sequence is in progress
+  std::uint32_t saturation = kSatNone;  ///< SaturationFlag bits of this period
 };
 
 /// The lift controller (SPEC §5 "Lift controller").
 ///
 /// Output position `x0 = r (theta1/R1 + theta2/R2)` relative to its value at the first valid
-/// measurement after construction/reset(). Modes:
-/// - Transfer (HF): brake at angle_max, EM1 velocity `jog * transfer_speed * R1 / r`, EM2 0,
-///   weighing runs. Coming from Assistance, the brake closes first while the force controller
-///   keeps EM2 assisting; once the servo estimate has reached angle_max (+ brake_settle_time),
-///   EM2's torque ramps to 0 over em2_release_time, then EM1 obeys the jog.
-/// - Assistance (HS): EM2 applies the open-loop torque of the (ramped) unloading force while
-///   the servo opens; once the estimate is below contact the force controller starts (from
-///   reset) and its EM2 torque and EM1 offset speed are commanded; the fall detector runs.
-/// - FallArrest: the FallArrest block (brake law, EM2 loop, EM1 downward, hand-over).
-/// - FallRecovery (HF): EM1 lifts back to the detection height (P loop, limited speed).
-/// - Fault: the safe command.
+/// measurement after construction/reset(). Each period, in this order:
+///  1. the safety monitor (a latched fault moves to Fault);
+///  2. the operator's request (one FSM event, its guard with a reason and the numbers);
+///  3. the active mode block (TransferMode, AssistanceMode, FallArrestMode, FallRecoveryMode;
+///     Fault is the safe command), which returns its command and at most one event;
+///  4. that event applied once (a fall detected is acted on in the same period: the arrest block
+///     produces the period's command);
+///  5. the output stage (finite, within the model's limits, limiting reported).
+/// State lives in the blocks and in one State struct, reset as a whole; LiftStatus is assembled
+/// from them. There is one servo estimate (ServoTracker), read by the blocks.
+///
+/// Configuration: the constructor derives the LiftModel from a configuration that validates. An
+/// invalid configuration never runs with another configuration's values: the controller stays
+/// unconfigured (status().config_valid false, Fault with cause kInvalidConfig) and its only
+/// output is the safe command of the GIVEN robot's brake calibration (see safe_command_for()).
 template <typename S = double>
 class LiftController {
  public:
-  /// Builds the controller. `cfg` must validate; if it does not, the prototype configuration is
-  /// used instead and the controller stays in Fault (status().config_valid == false) until
-  /// configure() gets a valid one.
-  explicit LiftController(const LiftConfig<S>& cfg) noexcept
-      : cfg_(cfg),
-        kin_(cfg.actuator),
-        fsm_(cfg.fsm),
-        safety_(cfg.safety, cfg.actuator),
-        det_(cfg.detector),
-        arrest_(cfg.arrest, cfg.actuator, cfg.brake),
-        weighing_(cfg.weighing),
-        force_(cfg.force, Kinematics<S>(cfg.actuator)),
-        servo_(cfg.brake.angle_max, cfg.brake.servo.max_speed) {
-    valid_ = cfg.validate().ok();
-    if (!valid_) apply(LiftConfig<S>::prototype());
-    reset();
+  /// The per-period state that is not a block's (reset as a whole).
+  struct State {
+    bool have_ref = false;                  ///< x0's reference is taken
+    S x0_ref = S(0);                        ///< absolute output position at reset [m]
+    Tick last_force_stamp = kNoStamp;       ///< stamp of the last load-cell sample seen
+    bool have_force_stamp = false;          ///< a sample was seen
+    S mass = S(0);                          ///< patient mass in use [kg]
+    bool mass_valid = false;                ///< the mass is known
+    MassSource source = MassSource::kNone;  ///< where it comes from
+    S force_target = S(0);                  ///< unloading force requested [N]
+    S last_em2 = S(0);                      ///< EM2 torque of the last period [N m]
+  };
+
+  /// Builds the controller from `cfg` (see the class comment for an invalid one).
+  explicit LiftController(const LiftConfig<S>& cfg = LiftConfig<S>::prototype()) noexcept {
+    configure_unchecked(cfg, cfg.validate());
   }
 
   /// Replaces the configuration if it validates (then resets); otherwise keeps the old one and
@@ -215,9 +142,7 @@ class LiftController {
                   "configure() is accepted only in Transfer (0) or Fault (4) mode"});
     }
     if (!v.ok()) return v;
-    valid_ = true;
-    apply(cfg);
-    reset();
+    configure_unchecked(cfg, v);
     return v;
   }
 
@@ -226,38 +151,26 @@ class LiftController {
   void reset() noexcept {
     fsm_.reset(valid_ ? Mode::kTransfer : Mode::kFault);
     safety_.reset();
-    det_.reset();
-    arrest_.reset();
-    weighing_.reset();
-    force_.reset();
+    st_ = State{};
+    st_.force_target = cfg_.unloading_force;
     servo_ = ServoTracker<S>(cfg_.brake.angle_max, cfg_.brake.servo.max_speed);
+    transfer_.enter(Mode::kTransfer, S(0));
+    assistance_.reset();
+    arrest_.reset();
+    recovery_.reset();
     status_ = LiftStatus<S>{};
     status_.mode = fsm_.mode();
     status_.controller = cfg_.algorithm;
     status_.config_valid = valid_;
     status_.brake_holds_without_power = cfg_.actuator.brake.normally_closed;
-    status_.force_target = cfg_.unloading_force;
+    status_.force_target = st_.force_target;
     if (!valid_) {
       SafetyFault f;
-      f.cause = FaultCause::kInternal;
+      f.cause = FaultCause::kInvalidConfig;
+      f.value = static_cast<float>(issues_.size());
       safety_.raise(f);
       status_.fault = f;
     }
-    have_ref_ = false;
-    x0_ref_ = S(0);
-    last_force_stamp_ = kNoStamp;
-    have_force_stamp_ = false;
-    dir_ = 0;
-    engaging_ = false;
-    engage_time_ = S(0);
-    em2_hold_ = S(0);
-    fd_ = S(0);
-    mass_ = S(0);
-    mass_valid_ = false;
-    source_ = MassSource::kNone;
-    recovery_target_ = S(0);
-    recovery_time_ = S(0);
-    last_em2_ = S(0);
   }
 
   /// One control period: measurements `m`, operator input `op`, period `dt` [s]. @rt_safe
@@ -266,148 +179,212 @@ class LiftController {
     st.saturation = kSatNone;
     st.request_accepted = false;
     st.time = m.time;
-    const S h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
+    if (!valid_) return unconfigured_step(m);
 
-    // Derived measurements (NaN-tolerant: the safety monitor faults on them below).
-    const S v0 = kin_.output_speed(m.w1, m.w2);
-    const S x_abs = kin_.r * (m.theta1 / kin_.R1 + m.theta2 / kin_.R2);
-    if (!have_ref_ && is_finite(x_abs)) {
-      x0_ref_ = x_abs;
-      have_ref_ = true;
-    }
-    const S x0 = x_abs - x0_ref_;
-    fresh_ = !have_force_stamp_ || m.force_stamp != last_force_stamp_;
-    last_force_stamp_ = m.force_stamp;
-    have_force_stamp_ = true;
-    st.v0 = v0;
-    st.x0 = x0;
-    st.force_measured = m.force;
+    ModeInput<S> in = inputs(m, op, dt);
 
     // 1. Safety: any cause latches and moves to Fault.
     safety_.step(m, dt);
     st.fault_present = safety_.current().active();
     st.power_loss_hazard =
         (m.faults & kFaultPowerLoss) != 0u && !cfg_.actuator.brake.normally_closed;
-    if (safety_.latched() && fsm_.mode() != Mode::kFault) event(Event::kFaultRaised, m, v0, op);
+    if (safety_.latched() && fsm_.mode() != Mode::kFault) apply(Event::kFaultRaised, in, op);
 
     // 2. The operator's request.
     if (op.request != Request::kNone) {
-      const FsmOutcome o = event(to_event(op.request), m, v0, op);
-      st.request_accepted = o.accepted;
-      if (!o.accepted) st.refusal = o.refusal;
+      Event e = Event::kStop;
+      if (!to_event(op.request, e)) {
+        st.refusal = Refusal{};
+        st.refusal.code = RefusalCode::kInvalidRequest;
+        st.refusal.mode = fsm_.mode();
+        st.refusal.value = static_cast<float>(static_cast<int>(op.request));
+      } else {
+        const FsmOutcome o = apply(e, in, op);
+        st.request_accepted = o.accepted;
+        if (!o.accepted) st.refusal = o.refusal;
+      }
     }
 
-    // 3. The mode's controller (measurement events may change the mode on the way).
-    Command<S> c = safe_command(cfg_.brake);
-    switch (fsm_.mode()) {
-      case Mode::kTransfer:
-        c = transfer(m, v0, op, h);
-        break;
-      case Mode::kAssistance:
-        c = assistance(m, v0, x0, op, h);
-        break;
-      case Mode::kFallArrest:
-        c = fall_arrest(m, v0, op, h);
-        break;
-      case Mode::kFallRecovery:
-        c = fall_recovery(m, v0, x0, op, h);
-        break;
-      case Mode::kFault:
-        break;
-    }
+    // 3-4. The mode's block, then its event (applied once).
+    in.mass = st_.mass;
+    in.mass_valid = st_.mass_valid;
+    in.force_target = st_.force_target;
+    Command<S> c = run_mode(in, op);
+
+    // 5. The one output stage.
     if (fsm_.mode() == Mode::kFault) c = safe_command(cfg_.brake);
-
-    // 4. The one output stage.
-    c = output_stage(c, m, v0, op);
-    servo_.step(c.brake_angle, h);
-    last_em2_ = c.em2_torque;
-    st.mode = fsm_.mode();
-    st.fault = safety_.fault();
-    st.em2_torque = c.em2_torque;
-    st.brake_torque_desired = c.brake_torque;
-    st.brake_angle_estimate = servo_.angle();
-    st.fall_phase = arrest_.phase();
-    st.patient_mass = mass_;
-    st.mass_valid = mass_valid_;
-    st.mass_source = source_;
-    st.weighing = weighing_.result();
-    st.force_desired = fd_;
-    st.engaging = engaging_;
-    st.recovery_target = recovery_target_;
+    c = output_stage(c, in, op);
+    servo_.step(c.brake_angle, in.h);
+    st_.last_em2 = c.em2_torque;
+    assemble_status(c);
     return c;
   }
 
   /// This period's status.
   const LiftStatus<S>& status() const noexcept { return status_; }
-  /// The configuration in use.
+  /// The configuration in use (when config_valid is false: the one given, which is not used).
   const LiftConfig<S>& config() const noexcept { return cfg_; }
+  /// What follows from the configuration (meaningful when status().config_valid).
+  const LiftModel<S>& model() const noexcept { return model_; }
+  /// The issues of the configuration given to the constructor or to configure().
+  const Validation& issues() const noexcept { return issues_; }
+  /// The controller's state outside the blocks.
+  const State& state() const noexcept { return st_; }
+  /// The safety monitor (its limits, derived from the actuator).
+  const SafetyMonitor<S>& safety() const noexcept { return safety_; }
 
- private:
-  void apply(const LiftConfig<S>& cfg) noexcept {
-    cfg_ = cfg;
-    kin_ = Kinematics<S>(cfg.actuator);
-    fsm_ = ModeFsm<S>(cfg.fsm);
-    safety_ = SafetyMonitor<S>(cfg.safety, cfg.actuator);
-    det_ = FallDetector<S>(cfg.detector);
-    arrest_ = FallArrest<S>(cfg.arrest, cfg.actuator, cfg.brake);
-    weighing_ = Weighing<S>(cfg.weighing);
-    force_ = ForceController<S>(cfg.force, Kinematics<S>(cfg.actuator));
+  /// The fall-arrest interlock for a patient of `mass` [kg] with this robot's brake, servo and
+  /// detector: can a fall be arrested within the planner's budget at <= the tolerable
+  /// deceleration? (Used by the SwitchToAssistance guard with ArrestLaw::kPlanner.)
+  ArrestFeasibility<S> arrest_feasibility_for(S mass) const noexcept {
+    S v = cfg_.detector.v_detect;
+    if (cfg_.detector_kind == FallDetectorKind::kPredictive) {
+      const PredictiveFallDetectorConfig<S>& p = cfg_.predictive;
+      v = p.predictive_rule && p.v_low < p.v_detect ? p.v_low : p.v_detect;
+    }
+    // Height lost by detection: free fall from rest to the detection speed (the worst case).
+    const S lost = v * v / (S(2) * model_.g);
+    return arrest_feasibility(model_.planner, mass, v, lost);
   }
 
-  static Event to_event(Request r) noexcept {
+ private:
+  void configure_unchecked(const LiftConfig<S>& cfg, const Validation& v) noexcept {
+    cfg_ = cfg;
+    issues_ = v;
+    valid_ = v.ok();
+    if (valid_) {
+      model_ = LiftModel<S>::derive(cfg);
+      safety_ = SafetyMonitor<S>(cfg.safety, cfg.actuator);
+      fsm_ = ModeFsm<S>(cfg.fsm, model_.fsm);
+      typename TransferMode<S>::Config tc;
+      tc.transfer_speed = cfg.transfer_speed;
+      tc.engage.settle_time = cfg.brake_settle_time;
+      tc.engage.release_time = cfg.em2_release_time;
+      tc.weighing = cfg.weighing;
+      transfer_ = TransferMode<S>(tc, model_, cfg.brake);
+      typename AssistanceMode<S>::Config ac;
+      ac.unloading_rate = cfg.unloading_rate;
+      ac.detector_kind = cfg.detector_kind;
+      ac.detector = cfg.detector;
+      ac.predictive = cfg.predictive;
+      assistance_ = AssistanceMode<S>(ac, cfg.force, model_, cfg.brake);
+      arrest_ = FallArrestMode<S>(cfg.arrest, cfg.actuator, cfg.brake, model_);
+      typename RecoveryLoop<S>::Config rc;
+      rc.speed = cfg.recovery_speed;
+      rc.gain = cfg.recovery_gain;
+      rc.tolerance = cfg.recovery_tolerance;
+      rc.settle = cfg.recovery_settle;
+      recovery_ = FallRecoveryMode<S>(rc, model_, cfg.brake);
+    }
+    reset();
+  }
+
+  // An unconfigured controller: the safe command of the given robot's brake, nothing else.
+  Command<S> unconfigured_step(const Measurements<S>& m) noexcept {
+    (void)m;
+    const Command<S> c = safe_command_for(cfg_);
+    status_.mode = Mode::kFault;
+    status_.em2_torque = c.em2_torque;
+    status_.brake_torque_desired = c.brake_torque;
+    status_.brake_angle_estimate = c.brake_angle;
+    return c;
+  }
+
+  ModeInput<S> inputs(const Measurements<S>& m, const OperatorInput<S>& op, S dt) noexcept {
+    ModeInput<S> in;
+    in.m = &m;
+    in.h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
+    in.v0 = model_.kin.output_speed(m.w1, m.w2);
+    const S x_abs = model_.kin.r * (m.theta1 / model_.kin.R1 + m.theta2 / model_.kin.R2);
+    if (!st_.have_ref && is_finite(x_abs)) {
+      st_.x0_ref = x_abs;
+      st_.have_ref = true;
+    }
+    in.x0 = x_abs - st_.x0_ref;
+    in.force_new = !st_.have_force_stamp || m.force_stamp != st_.last_force_stamp;
+    st_.last_force_stamp = m.force_stamp;
+    st_.have_force_stamp = true;
+    in.jog = op.jog;
+    in.servo = &servo_;
+    status_.v0 = in.v0;
+    status_.x0 = in.x0;
+    status_.force_measured = m.force;
+    return in;
+  }
+
+  static bool to_event(Request r, Event& e) noexcept {
     switch (r) {
       case Request::kUp:
-        return Event::kUp;
+        e = Event::kUp;
+        return true;
       case Request::kDown:
-        return Event::kDown;
+        e = Event::kDown;
+        return true;
       case Request::kStop:
-        return Event::kStop;
+        e = Event::kStop;
+        return true;
       case Request::kSwitchToAssistance:
-        return Event::kSwitchToAssistance;
+        e = Event::kSwitchToAssistance;
+        return true;
       case Request::kSwitchToTransfer:
-        return Event::kSwitchToTransfer;
+        e = Event::kSwitchToTransfer;
+        return true;
       case Request::kSetUnloadingForce:
-        return Event::kSetUnloadingForce;
+        e = Event::kSetUnloadingForce;
+        return true;
       case Request::kSetPatientMass:
-        return Event::kSetPatientMass;
+        e = Event::kSetPatientMass;
+        return true;
       case Request::kReset:
-        return Event::kReset;
+        e = Event::kReset;
+        return true;
       case Request::kNone:
         break;
     }
-    return Event::kStop;
+    return false;  // not a Request value: refused, never mapped to another request
   }
 
-  // Runs `e` through the FSM and performs the entry/transition actions.
-  FsmOutcome event(Event e, const Measurements<S>& m, S v0, const OperatorInput<S>& op) noexcept {
+  // Runs event `e` through the FSM; on acceptance performs its action and the entry of the new
+  // mode. The only place where modes change.
+  FsmOutcome apply(Event e, const ModeInput<S>& in, const OperatorInput<S>& op) noexcept {
+    const Measurements<S>& m = *in.m;
     GuardInputs<S> gi;
     gi.strap_force = m.force;
-    gi.v0 = v0;
-    gi.mass = mass_;
-    gi.mass_known = mass_valid_;
+    gi.v0 = in.v0;
+    gi.mass = st_.mass;
+    gi.mass_known = st_.mass_valid;
     gi.value = op.value;
     gi.fault_present = safety_.current().active();
     gi.fault_value = static_cast<S>(safety_.current().value);
     gi.fault_limit = static_cast<S>(safety_.current().limit);
+    if (e == Event::kSwitchToAssistance && cfg_.arrest.method == ArrestLaw::kPlanner &&
+        st_.mass_valid) {
+      const ArrestFeasibility<S> f = arrest_feasibility_for(st_.mass);
+      gi.arrest_checked = true;
+      gi.arrest_feasible = f.feasible;
+      gi.arrest_distance = f.distance_tolerable;
+      gi.arrest_max_mass = f.max_mass;
+    }
     const FsmOutcome o = fsm_.handle(e, gi);
     if (!o.accepted) return o;
     switch (e) {
       case Event::kUp:
-        dir_ = 1;
+        transfer_.set_direction(1);
         break;
       case Event::kDown:
-        dir_ = -1;
+        transfer_.set_direction(-1);
         break;
       case Event::kStop:
-        dir_ = 0;
+        transfer_.set_direction(0);
         break;
       case Event::kSetUnloadingForce:
+        st_.force_target = op.value;
         status_.force_target = op.value;
         break;
       case Event::kSetPatientMass:
-        mass_ = op.value;
-        mass_valid_ = true;
-        source_ = MassSource::kOperator;
+        st_.mass = op.value;
+        st_.mass_valid = true;
+        st_.source = MassSource::kOperator;
         break;
       case Event::kReset:
         safety_.request_reset();
@@ -415,167 +392,80 @@ class LiftController {
       default:
         break;
     }
-    if (o.to != o.from) enter(o.from, o.to, m);
+    if (o.to != o.from) enter(o.from, o.to, m, in);
     return o;
   }
 
-  void enter(Mode from, Mode to, const Measurements<S>& m) noexcept {
-    dir_ = 0;
-    engage_time_ = S(0);
+  void enter(Mode from, Mode to, const Measurements<S>& m, const ModeInput<S>& in) noexcept {
+    (void)in;
     switch (to) {
       case Mode::kTransfer:
-        // From Assistance: close the brake first while EM2 keeps its torque.
-        engaging_ = from == Mode::kAssistance;
-        em2_hold_ = last_em2_;
-        weighing_.reset();
-        det_.reset();
+        transfer_.enter(from, st_.last_em2);
         break;
-      case Mode::kAssistance: {
-        engaging_ = true;  // the brake opens first, EM2 takes the load open-loop
-        const S f = is_finite(m.force) ? m.force : S(0);
-        fd_ = clamp(f, S(0), cfg_.fsm.hs_capacity);
-        det_.reset();
-        force_.reset();
+      case Mode::kAssistance:
+        assistance_.enter(m.force);
+        break;
+      case Mode::kFallArrest: {
+        const typename AssistanceMode<S>::Detection& d = assistance_.detection();
+        status_.detection = d.paper;
+        status_.detection_rule = d.rule;
+        status_.detection_height_lost = d.height_lost;
+        arrest_.enter(d.paper.speed, st_.mass_valid ? st_.mass : S(-1), d.paper.height,
+                      d.height_lost);
         break;
       }
-      case Mode::kFallArrest:
-        engaging_ = false;
-        status_.detection = det_.detection();
-        arrest_.start(det_.detection().speed, mass_valid_ ? mass_ : S(-1), servo_.angle());
-        break;
       case Mode::kFallRecovery:
-        engaging_ = false;
-        recovery_target_ = det_.detection().height;
-        recovery_time_ = S(0);
+        recovery_.enter(assistance_.detection().paper.height);
         break;
       case Mode::kFault:
-        engaging_ = false;
         break;
     }
   }
 
-  Command<S> transfer(const Measurements<S>& m, S v0, const OperatorInput<S>& op, S h) noexcept {
-    Command<S> c = safe_command(cfg_.brake);
-    // Weighing: mass in use = max(last operator entry, valid still weighings since reset or
-    // that entry). A patient partly supported by the floor weighs less, never more, and an
-    // over-estimate only brakes harder (the safe side); an under-estimate lengthens a fall.
-    const WeighingResult<S>& w = weighing_.step(v0, m.force, fresh_, h);
-    if (w.valid && is_finite(w.mass) && (!mass_valid_ || w.mass > mass_)) {
-      mass_ = w.mass;
-      mass_valid_ = true;
-      source_ = MassSource::kWeighed;
-    }
-    if (engaging_) {
-      // Brake closing: hold EM2's last torque until the servo has arrived, then ramp it out.
-      const bool closed = servo_.angle() >= cfg_.brake.angle_max;
-      if (closed) engage_time_ += h;
-      const S t_rel = engage_time_ - cfg_.brake_settle_time;
-      S k = S(1);
-      if (t_rel > S(0)) k = S(1) - t_rel / cfg_.em2_release_time;
-      if (k <= S(0)) {
-        k = S(0);
-        engaging_ = false;
+  Command<S> run_mode(const ModeInput<S>& in, const OperatorInput<S>& op) noexcept {
+    ModeOutput<S> o;
+    o.command = safe_command(cfg_.brake);
+    switch (fsm_.mode()) {
+      case Mode::kTransfer: {
+        o = transfer_.step(in);
+        // Weighing: mass in use = max(last operator entry, valid still weighings since reset or
+        // that entry). A patient partly supported by the floor weighs less, never more, and an
+        // over-estimate only brakes harder (the safe side); an under-estimate lengthens a fall.
+        const WeighingResult<S>& w = transfer_.weighing();
+        if (w.valid && is_finite(w.mass) && (!st_.mass_valid || w.mass > st_.mass)) {
+          st_.mass = w.mass;
+          st_.mass_valid = true;
+          st_.source = MassSource::kWeighed;
+        }
+        break;
       }
-      c.em2_torque = em2_hold_ * k;
-      c.em1_velocity = S(0);
-      return c;
+      case Mode::kAssistance:
+        o = assistance_.step(in);
+        break;
+      case Mode::kFallArrest:
+        o = arrest_.step(in);
+        break;
+      case Mode::kFallRecovery:
+        o = recovery_.step(in);
+        break;
+      case Mode::kFault:
+        break;
     }
-    S jog = op.jog;
-    if (!is_finite(jog)) {
-      jog = S(0);
-      status_.saturation |= kSatJog;
-    } else if (jog > S(1) || jog < S(-1)) {
-      jog = clamp(jog, S(-1), S(1));
-      status_.saturation |= kSatJog;
-    }
-    const S dir = dir_ != 0 ? static_cast<S>(dir_) : jog;
-    c.em1_velocity = dir * cfg_.transfer_speed * kin_.R1 / kin_.r;
-    return c;
-  }
-
-  Command<S> assistance(const Measurements<S>& m, S v0, S x0, const OperatorInput<S>& op,
-                        S h) noexcept {
-    // Fall detection first: a fall this period goes straight to the arrest.
-    if (det_.step(v0, x0, m.time, h)) {
-      event(Event::kFallDetected, m, v0, op);
-      return fall_arrest(m, v0, op, h);
-    }
-    // Unloading set-point, rate limited.
-    const S target = clamp(status_.force_target, S(0), cfg_.fsm.hs_capacity);
-    const S df = cfg_.unloading_rate * h;
-    fd_ = fd_ < target - df ? fd_ + df : (fd_ > target + df ? fd_ - df : target);
-    Command<S> c;
-    c.em1_mode = Em1Mode::kVelocity;
-    c.brake_angle = cfg_.brake.angle_open;
-    c.brake_torque = S(0);
-    if (engaging_) {
-      c.em2_torque = kin_.tau2_for_force(fd_);
-      c.em1_velocity = S(0);
-      if (servo_.angle() <= cfg_.brake.angle_contact) {
-        engaging_ = false;
-        force_.reset();
+    status_.saturation |= o.saturation;
+    if (o.has_event) {
+      const FsmOutcome t = apply(o.event, in, op);
+      // A detected fall is acted on in the period it is detected.
+      if (t.accepted && t.from != t.to && t.to == Mode::kFallArrest) {
+        const ModeOutput<S> a = arrest_.step(in);
+        status_.saturation |= a.saturation;
+        if (a.has_event) apply(a.event, in, op);
+        return a.command;
       }
-      return c;
     }
-    ForceControlInput<S> in;
-    in.force_desired = fd_;
-    in.force_measured = m.force;
-    in.force_age = m.force_stamp == kNoStamp ? S(1e6) : to_seconds<S>(m.time - m.force_stamp);
-    in.force_new = fresh_;
-    in.v0 = v0;
-    in.w1 = m.w1;
-    in.w2 = m.w2;
-    const ForceControlOutput<S> o = force_.step(in, h);
-    if (o.saturated) status_.saturation |= kSatForceController;
-    status_.em2_friction_torque = o.friction_torque;
-    status_.em2_feedback_force = o.feedback_force;
-    c.em2_torque = o.em2_torque;
-    c.em1_velocity = o.em1_velocity;
-    return c;
+    return o.command;
   }
 
-  Command<S> fall_arrest(const Measurements<S>& m, S v0, const OperatorInput<S>& op, S h) noexcept {
-    FallArrestInput<S> in;
-    in.v0 = v0;
-    in.w1 = m.w1;
-    in.w2 = m.w2;
-    const FallArrestOutput<S> o = arrest_.step(in, h);
-    if (o.em2_saturated) status_.saturation |= kSatArrestEm2;
-    if (o.brake_saturated) status_.saturation |= kSatBrakeLaw;
-    status_.v_ref = o.v_ref;
-    status_.em2_feedforward = o.em2_feedforward;
-    Command<S> c;
-    c.em1_mode = Em1Mode::kVelocity;
-    c.em1_velocity = o.em1_velocity;
-    c.em2_torque = o.em2_torque;
-    c.brake_torque = o.brake_torque;
-    c.brake_angle = o.brake_angle;
-    if (o.phase_changed && o.phase == FallPhase::kHandOver) event(Event::kEm2Stopped, m, v0, op);
-    if (o.phase_changed && o.phase == FallPhase::kStopped) event(Event::kAtRest, m, v0, op);
-    return c;
-  }
-
-  Command<S> fall_recovery(const Measurements<S>& m, S v0, S x0, const OperatorInput<S>& op,
-                           S h) noexcept {
-    Command<S> c = safe_command(cfg_.brake);
-    const S e = recovery_target_ - x0;
-    S v = cfg_.recovery_gain * e;
-    if (!is_finite(v)) v = S(0);
-    if (v > cfg_.recovery_speed || v < -cfg_.recovery_speed) {
-      v = clamp(v, -cfg_.recovery_speed, cfg_.recovery_speed);
-      status_.saturation |= kSatRecoverySpeed;
-    }
-    c.em1_velocity = v * kin_.R1 / kin_.r;
-    const bool arrived = std::abs(e) <= cfg_.recovery_tolerance && std::abs(v0) < S(0.01);
-    recovery_time_ = arrived ? recovery_time_ + h : S(0);
-    if (arrived && recovery_time_ >= cfg_.recovery_settle) {
-      event(Event::kRecoveryDone, m, v0, op);
-      c.em1_velocity = S(0);
-    }
-    return c;
-  }
-
-  Command<S> output_stage(Command<S> c, const Measurements<S>& m, S v0,
+  Command<S> output_stage(Command<S> c, const ModeInput<S>& in,
                           const OperatorInput<S>& op) noexcept {
     const bool finite = is_finite(c.em1_velocity) && is_finite(c.em1_torque) &&
                         is_finite(c.em2_torque) && is_finite(c.brake_torque) &&
@@ -585,20 +475,20 @@ class LiftController {
       SafetyFault f;
       f.cause = FaultCause::kInternal;
       safety_.raise(f);
-      if (fsm_.mode() != Mode::kFault) event(Event::kFaultRaised, m, v0, op);
+      if (fsm_.mode() != Mode::kFault) apply(Event::kFaultRaised, in, op);
       c = safe_command(cfg_.brake);
     }
-    const S t2 = cfg_.actuator.em2.peak_torque;
+    const S t2 = model_.em2_peak_torque;
     if (c.em2_torque > t2 || c.em2_torque < -t2) {
       c.em2_torque = clamp(c.em2_torque, -t2, t2);
       status_.saturation |= kSatEm2Torque;
     }
-    const S w1 = cfg_.actuator.em1.no_load_speed();
+    const S w1 = model_.em1_no_load_speed;
     if (c.em1_velocity > w1 || c.em1_velocity < -w1) {
       c.em1_velocity = clamp(c.em1_velocity, -w1, w1);
       status_.saturation |= kSatEm1Velocity;
     }
-    const S t1 = cfg_.actuator.em1.usable_peak_torque();
+    const S t1 = model_.em1_peak_torque;
     if (c.em1_torque > t1 || c.em1_torque < -t1) {
       c.em1_torque = clamp(c.em1_torque, -t1, t1);
       status_.saturation |= kSatEm1Torque;
@@ -607,7 +497,7 @@ class LiftController {
       c.brake_angle = clamp(c.brake_angle, cfg_.brake.angle_open, cfg_.brake.angle_max);
       status_.saturation |= kSatBrakeAngle;
     }
-    const S tb = cfg_.brake.max_torque();
+    const S tb = model_.brake_max_torque;
     if (c.brake_torque < S(0) || c.brake_torque > tb) {
       c.brake_torque = clamp(c.brake_torque, S(0), tb);
       status_.saturation |= kSatBrakeTorque;
@@ -616,33 +506,46 @@ class LiftController {
     return c;
   }
 
-  LiftConfig<S> cfg_;
-  bool valid_ = true;
-  Kinematics<S> kin_;
-  ModeFsm<S> fsm_;
-  SafetyMonitor<S> safety_;
-  FallDetector<S> det_;
-  FallArrest<S> arrest_;
-  Weighing<S> weighing_;
-  ForceController<S> force_;
-  ServoTracker<S> servo_;
+  void assemble_status(const Command<S>& c) noexcept {
+    LiftStatus<S>& st = status_;
+    st.mode = fsm_.mode();
+    st.fault = safety_.fault();
+    st.em2_torque = c.em2_torque;
+    st.brake_torque_desired = c.brake_torque;
+    st.brake_angle_estimate = servo_.angle();
+    st.fall_phase = arrest_.phase();
+    st.patient_mass = st_.mass;
+    st.mass_valid = st_.mass_valid;
+    st.mass_source = st_.source;
+    st.weighing = transfer_.weighing();
+    st.force_target = st_.force_target;
+    st.force_desired = assistance_.force_desired();
+    st.em2_friction_torque = assistance_.state().friction_torque;
+    st.em2_feedback_force = assistance_.state().feedback_force;
+    const FallArrestOutput<S>& a = arrest_.last();
+    st.v_ref = a.v_ref;
+    st.em2_feedforward = a.em2_feedforward;
+    st.arrest_status = a.plan.status;
+    st.arrest_a_d = a.plan.a_d;
+    st.arrest_stop_distance = a.plan.stop_distance_from_onset;
+    st.engaging = (st.mode == Mode::kTransfer && transfer_.state().engage.st.active) ||
+                  (st.mode == Mode::kAssistance && assistance_.state().releasing);
+    st.recovery_target = recovery_.target();
+  }
+
+  LiftConfig<S> cfg_{};
+  Validation issues_{};
+  bool valid_ = false;
+  LiftModel<S> model_{};
+  ModeFsm<S> fsm_{};
+  SafetyMonitor<S> safety_{SafetyConfig<S>{}, prototype_params<S>()};
+  TransferMode<S> transfer_{};
+  AssistanceMode<S> assistance_{};
+  FallArrestMode<S> arrest_{};
+  FallRecoveryMode<S> recovery_{};
+  ServoTracker<S> servo_{};
+  State st_{};
   LiftStatus<S> status_{};
-  bool have_ref_ = false;
-  S x0_ref_ = S(0);
-  Tick last_force_stamp_ = kNoStamp;
-  bool have_force_stamp_ = false;
-  bool fresh_ = false;
-  int dir_ = 0;
-  bool engaging_ = false;
-  S engage_time_ = S(0);
-  S em2_hold_ = S(0);
-  S fd_ = S(0);
-  S mass_ = S(0);
-  bool mass_valid_ = false;
-  MassSource source_ = MassSource::kNone;
-  S recovery_target_ = S(0);
-  S recovery_time_ = S(0);
-  S last_em2_ = S(0);
 };
 
 }  // namespace dualmotor

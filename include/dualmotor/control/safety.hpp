@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 
 #include "dualmotor/actuator.hpp"
 #include "dualmotor/control/brake.hpp"
@@ -20,18 +21,19 @@ namespace dualmotor {
 
 /// Why the safety monitor faulted.
 enum class FaultCause : std::uint8_t {
-  kNone = 0,           ///< no fault
-  kNonFinite = 1,      ///< a measurement (field) is NaN or infinite
-  kEm1Overspeed = 2,   ///< |w1| beyond speed_factor x EM1's no-load speed
-  kEm2Overspeed = 3,   ///< |w2| beyond speed_factor x EM2's no-load speed
-  kForceLow = 4,       ///< load cell below -force_margin (sensor or wiring fault)
-  kForceHigh = 5,      ///< load cell above force_max
-  kDtOutOfRange = 6,   ///< control period outside [dt_min, dt_max]
-  kEncoderStale = 7,   ///< encoder_stamp has not advanced for encoder_stale_periods periods
-  kLoadCellStale = 8,  ///< load-cell sample older than load_cell_max_age
-  kClock = 9,          ///< time went backwards, or a sample stamp lies in the future
-  kDeviceFault = 10,   ///< Measurements::faults != 0 (driver, comm, power, ... bits in `faults`)
-  kInternal = 11,      ///< the controller produced a non-finite command (replaced by safe state)
+  kNone = 0,            ///< no fault
+  kNonFinite = 1,       ///< a measurement (field) is NaN or infinite
+  kEm1Overspeed = 2,    ///< |w1| beyond speed_factor x EM1's no-load speed
+  kEm2Overspeed = 3,    ///< |w2| beyond speed_factor x EM2's no-load speed
+  kForceLow = 4,        ///< load cell below -force_margin (sensor or wiring fault)
+  kForceHigh = 5,       ///< load cell above force_max
+  kDtOutOfRange = 6,    ///< control period outside [dt_min, dt_max]
+  kEncoderStale = 7,    ///< encoder_stamp has not advanced for encoder_stale_periods periods
+  kLoadCellStale = 8,   ///< load-cell sample older than load_cell_max_age
+  kClock = 9,           ///< time went backwards, or a sample stamp lies in the future
+  kDeviceFault = 10,    ///< Measurements::faults != 0 (driver, comm, power, ... bits in `faults`)
+  kInternal = 11,       ///< the controller produced a non-finite command (replaced by safe state)
+  kInvalidConfig = 12,  ///< the configuration did not validate: unconfigured (value = issues)
 };
 
 /// Name of a fault cause.
@@ -61,6 +63,8 @@ constexpr const char* to_string(FaultCause c) noexcept {
       return "device_fault";
     case FaultCause::kInternal:
       return "internal";
+    case FaultCause::kInvalidConfig:
+      return "invalid_config";
   }
   return "?";
 }
@@ -110,50 +114,52 @@ constexpr const char* to_string(MeasurementField f) noexcept {
 struct SafetyFault {
   FaultCause cause = FaultCause::kNone;              ///< why
   MeasurementField field = MeasurementField::kNone;  ///< which measurement
-  double value = 0.0;  ///< offending value (speed [rad/s], force [N], age or clock step [s], ...)
-  double limit = 0.0;  ///< the limit (or, for kEncoderStale, the period count)
+  float value = 0.0f;  ///< offending value (speed [rad/s], force [N], age or clock step [s], ...)
+  float limit = 0.0f;  ///< the limit (or, for kEncoderStale, the period count)
   std::uint32_t faults = 0;  ///< FaultFlag bits (kDeviceFault)
 
   /// True when there is a fault.
   constexpr bool active() const noexcept { return cause != FaultCause::kNone; }
 
-  /// Writes a one-line message into `buf` (no heap); returns the length needed. @rt_safe
+  /// Writes a one-line message into `buf` (no heap; host side: uses snprintf); returns the
+  /// length needed.
   int format(char* buf, std::size_t size) const noexcept {
+    const double fv = static_cast<double>(this->value);
+    const double fl = static_cast<double>(this->limit);
     switch (cause) {
       case FaultCause::kNone:
         return std::snprintf(buf, size, "no fault");
       case FaultCause::kNonFinite:
-        return std::snprintf(buf, size, "measurement %s is not finite (%g)", to_string(field),
-                             value);
+        return std::snprintf(buf, size, "measurement %s is not finite (%g)", to_string(field), fv);
       case FaultCause::kEm1Overspeed:
-        return std::snprintf(buf, size, "EM1 speed %.1f rad/s beyond the %.1f rad/s limit", value,
-                             limit);
+        return std::snprintf(buf, size, "EM1 speed %.1f rad/s beyond the %.1f rad/s limit", fv, fl);
       case FaultCause::kEm2Overspeed:
-        return std::snprintf(buf, size, "EM2 speed %.1f rad/s beyond the %.1f rad/s limit", value,
-                             limit);
+        return std::snprintf(buf, size, "EM2 speed %.1f rad/s beyond the %.1f rad/s limit", fv, fl);
       case FaultCause::kForceLow:
-        return std::snprintf(buf, size, "load cell %.1f N below the %.1f N minimum", value, limit);
+        return std::snprintf(buf, size, "load cell %.1f N below the %.1f N minimum", fv, fl);
       case FaultCause::kForceHigh:
-        return std::snprintf(buf, size, "load cell %.1f N above the %.1f N maximum", value, limit);
+        return std::snprintf(buf, size, "load cell %.1f N above the %.1f N maximum", fv, fl);
       case FaultCause::kDtOutOfRange:
         return std::snprintf(buf, size,
                              "control period %.6g s outside the allowed range (limit "
                              "%.6g s)",
-                             value, limit);
+                             fv, fl);
       case FaultCause::kEncoderStale:
         return std::snprintf(buf, size, "encoder sample %.6g s old: not advanced for %.0f periods",
-                             value, limit);
+                             fv, fl);
       case FaultCause::kLoadCellStale:
-        return std::snprintf(buf, size, "load-cell sample %.3f s old, older than %.3f s", value,
-                             limit);
+        return std::snprintf(buf, size, "load-cell sample %.3f s old, older than %.3f s", fv, fl);
       case FaultCause::kClock:
         return std::snprintf(buf, size, "clock inconsistent: %s off by %.6g s (limit %.6g s)",
-                             to_string(field), value, limit);
+                             to_string(field), fv, fl);
       case FaultCause::kDeviceFault:
         return std::snprintf(buf, size, "device fault bits 0x%02x reported",
                              static_cast<unsigned>(faults));
       case FaultCause::kInternal:
         return std::snprintf(buf, size, "controller produced a non-finite command");
+      case FaultCause::kInvalidConfig:
+        return std::snprintf(
+            buf, size, "configuration invalid (%.0f issues): unconfigured, safe command only", fv);
     }
     return std::snprintf(buf, size, "unknown fault");
   }
@@ -164,7 +170,7 @@ template <typename S = double>
 struct SafetyConfig {
   S speed_factor = S(1.5);        ///< |w| allowed = factor x the motor's no-load speed [-]
   S force_margin = S(50);         ///< load cell may read down to -force_margin [N]
-  S force_max = S(3900);          ///< load cell above this is a fault [N]
+  S force_max_factor = S(1.25);   ///< load cell above this x the HF peak force is a fault [-]
   S dt_min = S(1e-4);             ///< shortest control period accepted [s]
   S dt_max = S(0.02);             ///< longest control period accepted [s]
   int encoder_stale_periods = 5;  ///< encoder_stamp may repeat this many periods [-]
@@ -172,17 +178,11 @@ struct SafetyConfig {
   S clock_tolerance = S(1e-3);    ///< a stamp may lie this far ahead of `time` [s]
   S max_time_jump = S(1);         ///< `time` may advance at most this much per period [s]
 
-  /// Values for actuator `p`: force_max = 1.25 x the HF peak force.
-  static SafetyConfig for_actuator(const ActuatorParams<S>& p) noexcept {
-    SafetyConfig c;
-    c.force_max = S(1.25) * capabilities(p).hf_max_force;
-    return c;
-  }
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "speed_factor", speed_factor, 1.0, 10.0);
     v.non_negative(section, "force_margin", force_margin);
-    v.positive(section, "force_max", force_max);
+    v.range(section, "force_max_factor", force_max_factor, 1.0, 10.0);
     v.positive(section, "dt_min", dt_min);
     v.range(section, "dt_max", dt_max, static_cast<double>(dt_min), 1.0, true, false,
             "must exceed dt_min");
@@ -214,11 +214,13 @@ struct SafetyConfig {
 template <typename S = double>
 class SafetyMonitor {
  public:
-  /// Limits from `cfg` and the motors' no-load speeds in `p`.
+  /// Limits from `cfg` and the actuator `p`: speeds from the motors' no-load speeds, the force
+  /// limit from the HF line's peak force (derived here, once).
   SafetyMonitor(const SafetyConfig<S>& cfg, const ActuatorParams<S>& p) noexcept
       : cfg_(cfg),
         w1_max_(cfg.speed_factor * p.em1.no_load_speed()),
         w2_max_(cfg.speed_factor * p.em2.no_load_speed()),
+        force_max_(cfg.force_max_factor * capabilities(p).hf_max_force),
         max_jump_(to_ticks(cfg.max_time_jump)),
         tolerance_(to_ticks(cfg.clock_tolerance)),
         max_age_(to_ticks(cfg.load_cell_max_age)) {}
@@ -260,14 +262,16 @@ class SafetyMonitor {
   S w1_limit() const noexcept { return w1_max_; }
   /// EM2 speed limit [rad/s].
   S w2_limit() const noexcept { return w2_max_; }
+  /// Load-cell force limit [N].
+  S force_limit() const noexcept { return force_max_; }
 
  private:
   static SafetyFault make(FaultCause c, MeasurementField f, S value, S limit) noexcept {
     SafetyFault s;
     s.cause = c;
     s.field = f;
-    s.value = static_cast<double>(value);
-    s.limit = static_cast<double>(limit);
+    s.value = static_cast<float>(value);
+    s.limit = static_cast<float>(limit);
     return s;
   }
 
@@ -295,7 +299,7 @@ class SafetyMonitor {
     if (m.faults != kFaultNone) {
       SafetyFault s = make(FaultCause::kDeviceFault, F::kNone, S(0), S(0));
       s.faults = m.faults;
-      s.value = static_cast<double>(m.faults);
+      s.value = static_cast<float>(m.faults);
       return s;
     }
     if (dt < cfg_.dt_min) return make(FaultCause::kDtOutOfRange, F::kDt, dt, cfg_.dt_min);
@@ -314,19 +318,18 @@ class SafetyMonitor {
     if (m.force < -cfg_.force_margin) {
       return make(FaultCause::kForceLow, F::kForce, m.force, -cfg_.force_margin);
     }
-    if (m.force > cfg_.force_max)
-      return make(FaultCause::kForceHigh, F::kForce, m.force, cfg_.force_max);
+    if (m.force > force_max_) return make(FaultCause::kForceHigh, F::kForce, m.force, force_max_);
     if (enc_repeats_ >= cfg_.encoder_stale_periods) {
       SafetyFault f =
           make_ticks(FaultCause::kEncoderStale, F::kEncoderStamp, m.time - m.encoder_stamp, 0);
-      f.limit = static_cast<double>(enc_repeats_);
+      f.limit = static_cast<float>(enc_repeats_);
       return f;
     }
     // No sample yet counts as infinitely old.
     if (m.force_stamp == kNoStamp) {
       SafetyFault f =
           make(FaultCause::kLoadCellStale, F::kForceStamp, S(0), cfg_.load_cell_max_age);
-      f.value = 1e300;
+      f.value = std::numeric_limits<float>::infinity();
       return f;
     }
     const Tick age = m.time - m.force_stamp;
@@ -340,8 +343,8 @@ class SafetyMonitor {
     SafetyFault s;
     s.cause = c;
     s.field = f;
-    s.value = to_seconds<double>(value);
-    s.limit = to_seconds<double>(limit);
+    s.value = to_seconds<float>(value);
+    s.limit = to_seconds<float>(limit);
     return s;
   }
   static Tick stamp_offset(Tick stamp, Tick time) noexcept {
@@ -349,7 +352,7 @@ class SafetyMonitor {
   }
 
   SafetyConfig<S> cfg_;
-  S w1_max_, w2_max_;
+  S w1_max_, w2_max_, force_max_;
   Tick max_jump_, tolerance_, max_age_;
   SafetyFault latched_{};
   SafetyFault current_{};

@@ -29,3 +29,20 @@ dualmotor_cli_fails(bad_participants "--participants must be in" fidelity --part
 dualmotor_cli_fails(no_subcommand "A subcommand is required")
 dualmotor_cli_fails(bad_scenario_file "phases\\[0\\].duration = -2 is outside the valid range"
                     trial --scenario ${CMAKE_CURRENT_SOURCE_DIR}/testdata/bad_duration.json)
+
+# Robot description files (--robot): the second robot runs the trial, the fall and fidelity tables.
+set(_robots ${PROJECT_SOURCE_DIR}/robots)
+dualmotor_cli_test(robot_capabilities "alt_333_16.*\n(.*\n)*ratio R \\[-\\] +333 +16"
+                   capabilities --robot ${_robots}/alt_333_16.json)
+dualmotor_cli_test(robot_prototype_file "Capabilities of \"prototype\""
+                   capabilities --robot ${_robots}/prototype.json)
+dualmotor_cli_test(robot_trial "Trial \"complete_trial\" on the simulated alt_333_16"
+                   trial --robot ${_robots}/alt_333_16.json)
+dualmotor_cli_test(robot_fall "113 1 m/s\\^2" fall --robot ${_robots}/alt_333_16.json)
+dualmotor_cli_test(robot_fidelity "b\\+c\\+e combined"
+                   fidelity --robot ${_robots}/alt_333_16.json --participants 1 --walk 1)
+dualmotor_cli_test(robot_identify "simulated alt_333_16" identify --robot ${_robots}/alt_333_16.json)
+dualmotor_cli_fails(robot_unreadable "cannot open the robot file"
+                    trial --robot /nonexistent/robot.json)
+dualmotor_cli_fails(robot_bad "lift.actuator.R1 = -333 is outside the valid range"
+                    capabilities --robot ${_robots}/testdata/bad_r1.json)

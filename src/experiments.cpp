@@ -184,8 +184,16 @@ double sd_of(const std::vector<double>& v) {
 
 }  // namespace
 
-LiftConfig<double> lift_config_for(const Scenario& s, const Identification& id) {
+LiftConfig<double> lift_config_for(const Scenario& s, const Identification& id,
+                                   const Robot* robot) {
   LiftConfig<double> c = LiftConfig<double>::prototype(s.controller.algorithm);
+  if (robot != nullptr) {
+    c = robot->lift;
+    if (c.algorithm != s.controller.algorithm) {
+      c.algorithm = s.controller.algorithm;
+      c.force = ForceControlConfig<double>::preset(c.algorithm, c.actuator);
+    }
+  }
   c.force.friction.b = std::max(0.0, id.friction.fit.params.b);
   c.force.friction.c = std::max(0.0, id.friction.fit.params.c);
   c.force.friction.d = std::max(0.0, id.friction.fit.params.d);
@@ -205,10 +213,15 @@ TrialResult run_trial(const Scenario& s, const Identification& id, const TrialOp
   r.algorithm = s.controller.algorithm;
   r.duration = s.sim.duration;
   SimConfig cfg;
-  if (!make_sim_config(s, prototype_sim_config(s.sim.seed), cfg)) {
+  SimConfig base = prototype_sim_config(s.sim.seed);
+  if (opt.robot != nullptr) {
+    base = opt.robot->sim;
+    base.seed = s.sim.seed;
+  }
+  if (!make_sim_config(s, base, cfg)) {
     throw std::runtime_error(r.scenario + ": the trajectory does not fit");
   }
-  const LiftConfig<double> lift = lift_config_for(s, id);
+  const LiftConfig<double> lift = lift_config_for(s, id, opt.robot);
   const Validation v = lift.validate();
   if (!v.ok()) {
     char buf[2048];
@@ -246,6 +259,27 @@ TrialResult run_trial(const Scenario& s, const Identification& id, const TrialOp
     throw std::runtime_error(opt.csv_path + ": cannot write the log");
   }
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+Identification robot_identification(const Robot& robot) {
+  if (same_robot(robot, prototype_robot())) return prototype_identification();
+  Identification r;
+  const ActuatorParams<double>& p = robot.lift.actuator;
+  FrictionSweepOptions fo;
+  fo.em1_offset =
+      ForceControlConfig<double>::preset(ForceAlgorithm::kFrictionCompOffset, p).em1_offset_speed;
+  // Output speeds the HS line reaches (the prototype's levels, below 90 % of its loaded speed).
+  const double v_hs = 0.9 * capabilities(p).hs_nominal_speed;
+  std::vector<double> speeds;
+  for (double v : fo.speeds) {
+    if (v <= v_hs) speeds.push_back(v);
+  }
+  fo.speeds = speeds;
+  r.friction = identify_friction(robot.sim, fo);
+  BrakeSweepOptions bo;
+  bo.em1_speed = 0.04 * p.R1 / p.r;  // the prototype's 600 rad/s: 0.04 m/s at the strap
+  r.brake = identify_brake(robot.sim, bo);
   return r;
 }
 
@@ -314,6 +348,7 @@ std::vector<FidelityRow> run_fidelity(const Identification& id, const FidelityOp
       Scenario s = participant_course(course, people[k]);
       s.controller.algorithm = a;
       TrialOptions to;
+      to.robot = opt.robot;
       if (!opt.csv_dir.empty()) {
         to.csv_path =
             opt.csv_dir + "/fidelity_" + algorithm_name(a) + "_p" + std::to_string(k) + ".csv";
@@ -337,7 +372,8 @@ std::vector<FidelityRow> run_fidelity(const Identification& id, const FidelityOp
 std::vector<FallRow> run_fall_table(const Identification& id, const FallOptions& opt) {
   const ScenarioLoad base = builtin_scenario("fall_weight_test");
   if (!base.ok) throw std::runtime_error(base.error);
-  const ActuatorParams<double> p = prototype_params<double>();
+  const ActuatorParams<double> p =
+      opt.robot != nullptr ? opt.robot->lift.actuator : prototype_params<double>();
   const double g = p.g;
   // Largest decelerating force the controller can command: the calibrated brake plus EM2's
   // peak torque, at the strap.
@@ -372,6 +408,7 @@ std::vector<FallRow> run_fall_table(const Identification& id, const FallOptions&
         }
       }
       TrialOptions to;
+      to.robot = opt.robot;
       if (!opt.csv_dir.empty()) {
         char name[96];
         std::snprintf(name, sizeof name, "/fall_%.0fkg_%s.csv", m,

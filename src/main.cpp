@@ -18,6 +18,7 @@
 #include "cli/commands.hpp"
 #include "dualmotor_sim/experiments.hpp"
 #include "dualmotor_sim/identification.hpp"
+#include "dualmotor_sim/robot_io.hpp"
 #include "dualmotor_sim/scenario_io.hpp"
 
 namespace {
@@ -27,8 +28,12 @@ namespace dsim = dualmotor::sim;
 
 constexpr double kKgf = 9.80665;  // N per kgf, for reports only
 
+// The robot every subcommand works on (--robot FILE; default: the prototype).
+dsim::Robot g_robot;
+const dsim::Robot* robot_ptr() { return &g_robot; }
+
 int print_capabilities(bool as_json) {
-  const auto params = dualmotor::prototype_params<double>();
+  const auto params = g_robot.lift.actuator;
   const dualmotor::Validation v = params.validate();
   if (!v.ok()) {
     char msg[2048];
@@ -49,7 +54,9 @@ int print_capabilities(bool as_json) {
     return 0;
   }
   std::printf(
-      "Prototype capabilities at the output (computed from parameters; paper Table specs)\n\n");
+      "Capabilities of \"%s\" at the output (computed from parameters; paper column: the "
+      "prototype, Table specs)\n\n",
+      g_robot.name.c_str());
   std::printf("%-26s %16s %16s %22s\n", "", "HF (brake closed)", "HS (brake open)",
               "paper HF / HS");
   std::printf("%-26s %16.0f %16.0f %22s\n", "ratio R [-]", params.R1, params.R2, "600 / 18");
@@ -116,7 +123,7 @@ const dsim::Identification& identification(bool quiet_json) {
   Progress p("identification");
   (void)quiet_json;
   p(0.0);
-  const dsim::Identification& id = dsim::prototype_identification();
+  static const dsim::Identification id = dsim::robot_identification(g_robot);
   p(1.0);
   return id;
 }
@@ -169,7 +176,8 @@ int cmd_identify(bool as_json) {
     std::printf("%s\n", j.dump(2).c_str());
     return f.fit.ok && b.fit.ok ? 0 : 1;
   }
-  std::printf("Friction identification (simulated prototype; paper Fig. friction)\n");
+  std::printf("Friction identification (simulated %s; paper Fig. friction)\n",
+              g_robot.name.c_str());
   std::printf("  speed sweep at constant strap loads");
   for (double l : f.options.loads) std::printf(" %.0f N", l);
   std::printf(", EM1 at 0 and at %.0f rad/s (offset)\n", f.options.em1_offset);
@@ -299,6 +307,7 @@ int cmd_trial(const std::string& spec, double mass, const std::string& algo, lon
   make_dir(out);
   const dsim::Identification& id = identification(as_json);
   dsim::TrialOptions opt;
+  opt.robot = robot_ptr();
   if (!out.empty()) opt.csv_path = out + "/trial.csv";
   Progress prog("trial " + std::string(s.name.data()));
   opt.progress = [&](double f) { prog(f); };
@@ -315,9 +324,9 @@ int cmd_trial(const std::string& spec, double mass, const std::string& algo, lon
     std::printf("%s\n", j.dump(2).c_str());
     return r.fault ? 1 : 0;
   }
-  std::printf("Trial \"%s\" on the simulated prototype: %.0f kg, %s, %.1f s simulated in %.2f s\n",
-              r.scenario.c_str(), r.mass, dsim::algorithm_name(r.algorithm), r.duration,
-              r.wall_time);
+  std::printf("Trial \"%s\" on the simulated %s: %.0f kg, %s, %.1f s simulated in %.2f s\n",
+              r.scenario.c_str(), g_robot.name.c_str(), r.mass, dsim::algorithm_name(r.algorithm),
+              r.duration, r.wall_time);
   std::printf("\nTime in each mode\n");
   for (int m = 0; m < dualmotor::kModeCount; ++m) {
     std::printf("  %-13s %7.2f s\n", dualmotor::to_string(static_cast<dualmotor::Mode>(m)),
@@ -372,6 +381,7 @@ int cmd_fidelity(int participants, double walk, const std::string& out, bool as_
   make_dir(out);
   const dsim::Identification& id = identification(as_json);
   dsim::FidelityOptions opt;
+  opt.robot = robot_ptr();
   opt.participants = participants;
   opt.walk_distance = walk;
   opt.csv_dir = out;
@@ -420,6 +430,7 @@ int cmd_fall(const std::string& out, bool as_json) {
   make_dir(out);
   const dsim::Identification& id = identification(as_json);
   dsim::FallOptions opt;
+  opt.robot = robot_ptr();
   opt.csv_dir = out;
   Progress prog("fall");
   opt.progress = [&](double f) { prog(f); };
@@ -499,6 +510,16 @@ int main(int argc, char** argv) {
   fall->add_option("--out", out, "Directory for every run's CSV log");
   fall->add_flag("--json", json_out, "Machine-readable output");
 
+  auto* params =
+      app.add_subcommand("parameters",
+                         "Markdown table of every robot-file field (docs/parameters.md): the "
+                         "prototype's values and, with --robot, that robot's beside them");
+
+  std::string robot_file;
+  for (CLI::App* c : {caps, scen, ident, trial, fid, fall, params}) {
+    c->add_option("--robot", robot_file, "Robot description file (JSON; default: the prototype)");
+  }
+
   std::vector<std::pair<CLI::App*, dualmotor::cli::Runner>> extra;
   auto add_extra = [&](dualmotor::cli::Runner r, const char* name) {
     if (r) extra.emplace_back(app.get_subcommand(name), std::move(r));
@@ -508,10 +529,22 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
+    if (!robot_file.empty()) {
+      const dsim::RobotLoad l = dsim::load_robot_file(robot_file);
+      if (!l.ok) throw InputError(l.error);
+      g_robot = l.robot;
+    }
     for (auto& [cmd, run] : extra) {
       if (cmd->parsed()) return run();
     }
     if (caps->parsed()) return print_capabilities(json_out);
+    if (params->parsed()) {
+      const dsim::Robot proto = dsim::prototype_robot();
+      std::vector<const dsim::Robot*> rs{&proto};
+      if (!robot_file.empty()) rs.push_back(&g_robot);
+      std::fputs(dsim::parameters_markdown(rs).c_str(), stdout);
+      return 0;
+    }
     if (scen->parsed()) return cmd_scenarios(json_out);
     if (ident->parsed()) return cmd_identify(json_out);
     if (trial->parsed()) return cmd_trial(scenario, mass, algorithm, seed, out, json_out);

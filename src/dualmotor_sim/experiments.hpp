@@ -15,12 +15,20 @@
 #include "dualmotor/control/lift_controller.hpp"
 #include "dualmotor/sim/scenario.hpp"
 #include "dualmotor_sim/identification.hpp"
+#include "dualmotor_sim/robot_io.hpp"
 
 namespace dualmotor::sim {
 
 /// The lift controller for scenario `s`: the prototype preset of the scenario's algorithm, the
 /// identified friction model (b, c, d) and brake calibration, the scenario's fall settings.
-LiftConfig<double> lift_config_for(const Scenario& s, const Identification& id);
+/// With `robot`: the robot's LiftConfig (its force tuning when the scenario's algorithm is the
+/// robot's, else the algorithm's preset for its actuator), then the same overrides.
+LiftConfig<double> lift_config_for(const Scenario& s, const Identification& id,
+                                   const Robot* robot = nullptr);
+
+/// The identification of `robot`'s simulated plant: prototype_identification() for the
+/// prototype, else the same sweeps scaled to its ratios (EM1 pulling at 0.04 m/s). Not cached.
+Identification robot_identification(const Robot& robot);
 
 /// Force-tracking statistics of the assistance part of a run (load cell vs set-point).
 struct AssistanceStats {
@@ -80,6 +88,7 @@ struct TrialOptions {
   double split_speed = 0.3;  ///< the paper's 0.3 m/s split of the assistance error [m/s]
   std::string csv_path;      ///< write the full log here as CSV ("" = no log)
   std::function<void(double)> progress;  ///< called with the fraction done (0..1), optional
+  const Robot* robot = nullptr;          ///< the robot (nullptr: the prototype)
 };
 
 /// Runs scenario `s` closed-loop on the simulated prototype with the identified controller.
@@ -128,6 +137,7 @@ struct FidelityOptions {
                                          ForceAlgorithm::kFrictionOffsetDob};  ///< rows, in order
   std::string csv_dir;                   ///< write every run's log here ("" = none)
   std::function<void(double)> progress;  ///< fraction done, optional
+  const Robot* robot = nullptr;          ///< the robot (nullptr: the prototype)
 };
 
 /// The force-fidelity table (paper Table "Force_algo_results").
@@ -153,6 +163,7 @@ struct FallOptions {
   std::vector<double> masses{68.0, 90.0, 113.0};  ///< weights [kg]
   std::string csv_dir;                            ///< write every run's log here ("" = none)
   std::function<void(double)> progress;           ///< fraction done, optional
+  const Robot* robot = nullptr;                   ///< the robot (nullptr: the prototype)
 };
 
 /// The fall table (paper Table "fall").

@@ -42,6 +42,20 @@ struct ServoParams {
     v.range(section, "max_speed", max_speed, 0.0, 1000.0, true, false);
     v.range(section, "delay", delay, 0.0, 2.0);
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("pulse_min_us", &ServoParams::pulse_min_us, "us", "pulse width at angle 0");
+    v("pulse_max_us", &ServoParams::pulse_max_us, "us", "pulse width at angle_range");
+    v("angle_range", &ServoParams::angle_range, "rad", "mechanical range, 270 deg");
+    v("max_speed", &ServoParams::max_speed, "rad/s",
+      "slew rate the controller assumes, 60 deg / 0.13 s");
+    v("delay", &ServoParams::delay, "s",
+      "dead time from a command to the start of motion (frame period + the servo's own latency; "
+      "measure it)");
+  }
 };
 
 /// A servo pulse width and whether the requested angle had to be limited to reach it.
@@ -155,6 +169,19 @@ struct BrakeCalibration {
   S angle_for_pulse(S pulse_us) const noexcept {
     const S p = clamp(pulse_us, servo.pulse_min_us, servo.pulse_max_us);
     return (p - servo.pulse_min_us) * servo.angle_range / (servo.pulse_max_us - servo.pulse_min_us);
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("k", &BrakeCalibration::k, "N m/rad", "slope of the fit");
+    v("angle_open", &BrakeCalibration::angle_open, "rad",
+      "fully open: pads clear of the disk, ~17 deg");
+    v("angle_contact", &BrakeCalibration::angle_contact, "rad",
+      "pads touch the disk, zero torque, ~34 deg");
+    v("angle_max", &BrakeCalibration::angle_max, "rad", "fully closed, ~138 deg");
+    v("servo", &BrakeCalibration::servo, "-", "the servo that drives the caliper");
   }
 };
 

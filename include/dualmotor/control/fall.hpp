@@ -40,6 +40,20 @@ struct FallDetectorConfig {
     validate(v, "fall_detector");
     return v;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("v_detect", &FallDetectorConfig::v_detect, "m/s",
+      "downward output speed that signals a fall (magnitude)");
+    v("hysteresis", &FallDetectorConfig::hysteresis, "m/s",
+      "hold band below v_detect: samples in it neither count nor reset the debounce");
+    v("min_periods", &FallDetectorConfig::min_periods, "-",
+      "consecutive counting periods needed, >= 1");
+    v("debounce_time", &FallDetectorConfig::debounce_time, "s",
+      "and at least this much time below -v_detect, >= 0");
+  }
 };
 
 /// What FallDetector recorded when it fired.
@@ -122,6 +136,15 @@ struct BrakeLawConfig {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "a_d", a_d, 0.0, 20.0, true, false);
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("a_d", &BrakeLawConfig::a_d, "m/s^2", "desired deceleration of the patient");
+    v("max_force", &BrakeLawConfig::max_force, "-",
+      "true: ignore a_d and the mass, apply brake.max_torque");
   }
 };
 
@@ -256,6 +279,28 @@ struct FallArrestConfig {
     Validation v;
     validate(v, "fall_arrest");
     return v;
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("method", &FallArrestConfig::method, "-", "the paper's law or the budget-keeping planner");
+    v("law", &FallArrestConfig::law, "-", "paper law: desired deceleration / max-force mode");
+    v("k", &FallArrestConfig::k, "N m s/m", "EM2 speed-loop gain, `tau2 = k (v_ref - v0)`");
+    v("em1_speed_fraction", &FallArrestConfig::em1_speed_fraction, "-",
+      "EM1 downward speed while braking, of its no-load speed");
+    v("em1_accel_fraction", &FallArrestConfig::em1_accel_fraction, "-",
+      "share of EM1's peak torque for its own acceleration");
+    v("w2_stop", &FallArrestConfig::w2_stop, "rad/s", "|w2| below which EM2 counts as stopped");
+    v("stop_time", &FallArrestConfig::stop_time, "s", "... for this long (the brake sticks)");
+    v("v_rest", &FallArrestConfig::v_rest, "m/s", "|v0| below which the output counts as at rest");
+    v("rest_time", &FallArrestConfig::rest_time, "s",
+      "... for this long, after EM1's ramp reached 0");
+    v("max_braking_time", &FallArrestConfig::max_braking_time, "s",
+      "after this long in Braking the brake closes fully");
+    v("em2_feedforward", &FallArrestConfig::em2_feedforward, "-",
+      "add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking");
   }
 };
 

@@ -102,6 +102,49 @@ struct PredictiveFallDetectorConfig {
     validate(v, "fall_detection");
     return v;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("speed_rule", &PredictiveFallDetectorConfig::speed_rule, "-",
+      "enable the paper's speed threshold");
+    v("v_detect", &PredictiveFallDetectorConfig::v_detect, "m/s",
+      "speed rule threshold (magnitude)");
+    v("predictive_rule", &PredictiveFallDetectorConfig::predictive_rule, "-",
+      "enable the predictive rule");
+    v("v_low", &PredictiveFallDetectorConfig::v_low, "m/s",
+      "predictive rule: speed at least this (magnitude)");
+    v("latency", &PredictiveFallDetectorConfig::latency, "s",
+      "brake latency the prediction looks ahead");
+    v("v_predicted", &PredictiveFallDetectorConfig::v_predicted, "m/s",
+      "predictive rule: `|v0 + a latency|` at least this");
+    v("force_rule", &PredictiveFallDetectorConfig::force_rule, "-", "enable the strap-force rule");
+    v("force_fraction", &PredictiveFallDetectorConfig::force_fraction, "-",
+      "strap force at least this fraction of the weight");
+    v("force_rate", &PredictiveFallDetectorConfig::force_rate, "1/s",
+      "strap force rising at least this many weights per second between two load-cell samples");
+    v("force_accel", &PredictiveFallDetectorConfig::force_accel, "m/s^2",
+      "and accelerating downward at least this");
+    v("force_speed", &PredictiveFallDetectorConfig::force_speed, "m/s",
+      "and moving down at least this fast");
+    v("force_max_age", &PredictiveFallDetectorConfig::force_max_age, "s",
+      "a load-cell sample older than this is ignored");
+    v("force_window", &PredictiveFallDetectorConfig::force_window, "s",
+      "the signature lasts this long after the last fast-rising sample while the force stays above "
+      "force_fraction");
+    v("hysteresis", &PredictiveFallDetectorConfig::hysteresis, "m/s",
+      "hold band on the speed thresholds: samples within it hold the debounce count");
+    v("min_periods", &PredictiveFallDetectorConfig::min_periods, "-",
+      "consecutive counting periods needed");
+    v("debounce_time", &PredictiveFallDetectorConfig::debounce_time, "s",
+      "and at least this much counted time");
+    v("accel_cutoff", &PredictiveFallDetectorConfig::accel_cutoff, "Hz",
+      "cutoff of the acceleration's low-pass");
+    v("onset_accel", &PredictiveFallDetectorConfig::onset_accel, "m/s^2",
+      "downward acceleration that marks the onset");
+    v("g", &PredictiveFallDetectorConfig::g, "m/s^2", "gravity");
+  }
 };
 
 /// Measurements for one period.

@@ -158,6 +158,33 @@ struct ForceControlConfig {
     c.kb = S(10);
     return c;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("friction_compensation", &ForceControlConfig::friction_compensation, "-",
+      "b: add tau_f(w2, F_d) from `friction`");
+    v("friction", &ForceControlConfig::friction, "-",
+      "the paper's model at EM2's shaft (identify it)");
+    v("nullspace_offset", &ForceControlConfig::nullspace_offset, "-",
+      "c: EM1 runs at em1_offset_speed (ramped)");
+    v("em1_offset_speed", &ForceControlConfig::em1_offset_speed, "rad/s",
+      "EM1 speed set-point with the offset on; EM2 then turns `-R2/R1 *` this faster (+18 rad/s)");
+    v("em1_offset_ramp", &ForceControlConfig::em1_offset_ramp, "rad/s^2",
+      "rate limit of the EM1 set-point, > 0");
+    v("em1_speed_limit", &ForceControlConfig::em1_speed_limit, "rad/s",
+      "|EM1 set-point| limit (EM1 no-load speed)");
+    v("feedback", &ForceControlConfig::feedback, "-", "d / e: load-cell feedback");
+    v("pid", &ForceControlConfig::pid, "N/N, N/(N s)", "d: gains in strap-force units");
+    v("dob_cutoff", &ForceControlConfig::dob_cutoff, "Hz", "e: first-order Q-filter cut-off, > 0");
+    v("em2_torque_limit", &ForceControlConfig::em2_torque_limit, "N m",
+      "|tau2| limit (ActuatorParams em2 peak)");
+    v("max_feedback_force", &ForceControlConfig::max_feedback_force, "N",
+      "|PID correction| and |d_hat| limit at the strap");
+    v("max_force_age", &ForceControlConfig::max_force_age, "s",
+      "load-cell samples older than this are ignored");
+  }
 };
 
 /// The assistance force controller (paper Fig. "controller"), for one EM2 line in HS mode:

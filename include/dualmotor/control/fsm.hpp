@@ -314,6 +314,18 @@ struct FsmConfig {
     validate(v, "fsm");
     return v;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("max_switch_speed", &FsmConfig::max_switch_speed, "m/s",
+      "|v0| allowed when entering Assistance");
+    v("mass_min", &FsmConfig::mass_min, "kg", "lightest patient the lift accepts");
+    v("mass_max", &FsmConfig::mass_max, "kg",
+      "heaviest patient (transfer requirement); the limit in use is min(mass_max, what the HF line "
+      "lifts)");
+  }
 };
 
 /// Limits the guards use that follow from the actuator: derived once (FsmLimits::for_actuator,

@@ -81,6 +81,23 @@ struct ArrestPlannerTuning {
     v("a_absolute", &ArrestPlannerTuning::a_absolute, "m/s^2", "never plan more than this");
     v("iterations", &ArrestPlannerTuning::iterations, "-", "bisection iterations per plan");
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("mass_margin", &ArrestPlannerTuning::mass_margin, "-",
+      "plan for `m (1 + mass_margin)` (weighing error)");
+    v("budget", &ArrestPlannerTuning::budget, "m",
+      "height budget from the fall's onset (knee height)");
+    v("distance_margin", &ArrestPlannerTuning::distance_margin, "m",
+      "kept unused out of the budget (discretisation)");
+    v("a_min", &ArrestPlannerTuning::a_min, "m/s^2", "never plan a gentler deceleration than this");
+    v("a_preferred", &ArrestPlannerTuning::a_preferred, "m/s^2", "comfortable deceleration");
+    v("a_tolerable", &ArrestPlannerTuning::a_tolerable, "m/s^2", "tolerable deceleration");
+    v("a_absolute", &ArrestPlannerTuning::a_absolute, "m/s^2", "never plan more than this");
+    v("iterations", &ArrestPlannerTuning::iterations, "-", "bisection iterations per plan");
+  }
 };
 
 /// Everything the lift controller needs for one robot, as a person tunes it. Build one with
@@ -139,6 +156,39 @@ struct LiftConfig {
   /// Every invalid field of every part, plus the cross-checks between parts (a calibration or
   /// limit that belongs to another actuator is refused, never used).
   Validation validate() const noexcept;
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("actuator", &LiftConfig::actuator, "-", "the actuator (the robot's mechanics)");
+    v("algorithm", &LiftConfig::algorithm, "-", "preset `force` was built from (reported)");
+    v("force", &LiftConfig::force, "-", "assistance force controller");
+    v("brake", &LiftConfig::brake, "-", "servo angle <-> brake torque");
+    v("detector_kind", &LiftConfig::detector_kind, "-", "which fall detector");
+    v("detector", &LiftConfig::detector, "-", "the paper's speed detector");
+    v("predictive", &LiftConfig::predictive, "-", "the predictive detector");
+    v("arrest", &LiftConfig::arrest, "-", "arrest sequence (law, a_d, gain k...)");
+    v("planner", &LiftConfig::planner, "-", "the planner law's budget and limits");
+    v("weighing", &LiftConfig::weighing, "-", "patient weighing in Transfer");
+    v("safety", &LiftConfig::safety, "-", "measurement checks");
+    v("fsm", &LiftConfig::fsm, "-", "guard tuning");
+    v("transfer_speed", &LiftConfig::transfer_speed, "m/s", "Transfer speed at jog = 1");
+    v("recovery_speed", &LiftConfig::recovery_speed, "m/s", "FallRecovery's speed limit");
+    v("recovery_gain", &LiftConfig::recovery_gain, "1/s", "FallRecovery position loop gain");
+    v("recovery_tolerance", &LiftConfig::recovery_tolerance, "m",
+      "|x0 - target| counted as arrived");
+    v("recovery_settle", &LiftConfig::recovery_settle, "s",
+      "arrived and still for this long: RecoveryDone");
+    v("unloading_force", &LiftConfig::unloading_force, "N",
+      "unloading force after reset (paper: 200 N)");
+    v("unloading_rate", &LiftConfig::unloading_rate, "N/s",
+      "rate limit of the unloading force set-point");
+    v("brake_settle_time", &LiftConfig::brake_settle_time, "s",
+      "wait after the servo estimate reached its target");
+    v("em2_release_time", &LiftConfig::em2_release_time, "s",
+      "ramp of EM2's torque to 0 once the brake holds");
+  }
 
   /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
   /// (bindings, robot files, docs/parameters.md). Never called in a control step.

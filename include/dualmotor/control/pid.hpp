@@ -61,6 +61,21 @@ struct PidConfig {
     validate(v, "pid");
     return v;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("kp", &PidConfig::kp, "u/e", "proportional gain");
+    v("ki", &PidConfig::ki, "u/(e s)", "integral gain");
+    v("kd", &PidConfig::kd, "u s/e", "derivative gain, on the measurement");
+    v("derivative_time_constant", &PidConfig::derivative_time_constant, "s",
+      "derivative filter tau, 0 = unfiltered");
+    v("output_min", &PidConfig::output_min, "u", "lower output limit");
+    v("output_max", &PidConfig::output_max, "u", "upper output limit, > output_min");
+    v("anti_windup", &PidConfig::anti_windup, "-", "anti-windup scheme");
+    v("kb", &PidConfig::kb, "1/s", "back-calculation gain, > 0 when used (typ. ki/kp to 10 ki/kp)");
+  }
 };
 
 /// Result of one Pid step (terms for logging).

@@ -198,6 +198,27 @@ struct SafetyConfig {
     validate(v, "safety");
     return v;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("speed_factor", &SafetyConfig::speed_factor, "-",
+      "|w| allowed = factor x the motor's no-load speed");
+    v("force_margin", &SafetyConfig::force_margin, "N", "load cell may read down to -force_margin");
+    v("force_max_factor", &SafetyConfig::force_max_factor, "-",
+      "load cell above this x the HF peak force is a fault");
+    v("dt_min", &SafetyConfig::dt_min, "s", "shortest control period accepted");
+    v("dt_max", &SafetyConfig::dt_max, "s", "longest control period accepted");
+    v("encoder_stale_periods", &SafetyConfig::encoder_stale_periods, "-",
+      "encoder_stamp may repeat this many periods");
+    v("load_cell_max_age", &SafetyConfig::load_cell_max_age, "s",
+      "oldest load-cell sample accepted (HX711 at 10 Hz: 0.1)");
+    v("clock_tolerance", &SafetyConfig::clock_tolerance, "s",
+      "a stamp may lie this far ahead of `time`");
+    v("max_time_jump", &SafetyConfig::max_time_jump, "s",
+      "`time` may advance at most this much per period");
+  }
 };
 
 /// Checks measurements every period and latches the first fault.

@@ -37,6 +37,24 @@ struct WeighingConfig {
     validate(v, "weighing");
     return v;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("still_speed", &WeighingConfig::still_speed, "m/s",
+      "|v0| below which the output counts as still");
+    v("settle_time", &WeighingConfig::settle_time, "s",
+      "stillness needed before samples are averaged");
+    v("min_samples", &WeighingConfig::min_samples, "-",
+      "new load-cell samples needed for a valid estimate");
+    v("max_sd", &WeighingConfig::max_sd, "N",
+      "sample standard deviation above which the average is not valid (the patient is moving in "
+      "the harness)");
+    v("tare_mass", &WeighingConfig::tare_mass, "kg",
+      "mass of strap/harness/spreader bar hanging below the load cell, subtracted from the result");
+    v("g", &WeighingConfig::g, "m/s^2", "gravitational acceleration (use the actuator's g)");
+  }
 };
 
 /// Result of Weighing after a period.

@@ -72,6 +72,16 @@ struct TanhFriction {
     validate(v, "tanh_friction");
     return v;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("b", &TanhFriction::b, "N m s/rad", "viscous coefficient");
+    v("c", &TanhFriction::c, "N m", "dry friction offset");
+    v("d", &TanhFriction::d, "N m/N", "dry friction per newton of load (desired force F_d)");
+    v("w_s", &TanhFriction::w_s, "rad/s", "speed scale of the tanh (paper: 1 rad/s)");
+  }
 };
 
 /// Coulomb plus viscous friction, `tau = Fc sgn(w) + b w`, where `sgn` is the exact sign
@@ -194,6 +204,21 @@ struct LuGreConfig {
     Validation v;
     validate(v, "lugre");
     return v;
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("Fc", &LuGreConfig::Fc, "N m", "Coulomb torque at zero load, > 0");
+    v("Fs", &LuGreConfig::Fs, "N m", "static torque at zero load, >= Fc");
+    v("ws", &LuGreConfig::ws, "rad/s", "Stribeck speed");
+    v("delta", &LuGreConfig::delta, "-", "Stribeck exponent (the classic model uses 2)");
+    v("sigma0", &LuGreConfig::sigma0, "N m/rad", "bristle stiffness");
+    v("sigma1", &LuGreConfig::sigma1, "N m s/rad", "bristle damping");
+    v("b", &LuGreConfig::b, "N m s/rad", "viscous coefficient");
+    v("mu_load", &LuGreConfig::mu_load, "N m/N",
+      "dry torque per newton of load, added to Fc and Fs");
   }
 };
 

@@ -55,6 +55,25 @@ struct MotorParams {
     v.range(section, "gearbox_ratio", gearbox_ratio, 1.0, Validation::kInf, false, true);
     v.non_negative(section, "gearbox_torque_limit", gearbox_torque_limit, "0 means no limit");
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("inertia", &MotorParams::inertia, "kg m^2", "everything turning at motor speed");
+    v("damping", &MotorParams::damping, "N m s/rad", "viscous friction b at the motor shaft");
+    v("torque_constant", &MotorParams::torque_constant, "N m/A", "kt");
+    v("resistance", &MotorParams::resistance, "ohm", "terminal (phase-to-phase) resistance");
+    v("supply_voltage", &MotorParams::supply_voltage, "V",
+      "voltage the driver can apply to the motor");
+    v("continuous_torque", &MotorParams::continuous_torque, "N m",
+      "thermally continuous torque (driver/motor limit)");
+    v("peak_torque", &MotorParams::peak_torque, "N m", "short-term torque limit");
+    v("gearbox_ratio", &MotorParams::gearbox_ratio, "-",
+      "reduction of a gearbox on the motor (part of R)");
+    v("gearbox_torque_limit", &MotorParams::gearbox_torque_limit, "N m",
+      "rated torque at that gearbox's output, 0 = no limit");
+  }
 };
 
 /// The disk brake on the EM2 line.
@@ -70,6 +89,18 @@ struct BrakeParams {
   void validate(Validation& v, const char* section) const noexcept {
     v.positive(section, "max_torque", max_torque);
     v.range(section, "static_ratio", static_ratio, 1.0, 3.0);
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("max_torque", &BrakeParams::max_torque, "N m",
+      "kinetic (slipping) torque capacity, fully closed");
+    v("static_ratio", &BrakeParams::static_ratio, "-", "static capacity / kinetic capacity, >= 1");
+    v("normally_closed", &BrakeParams::normally_closed, "-",
+      "true: spring-applied, closes on power loss (product); false: the prototype's servo brake "
+      "opens without power");
   }
 };
 
@@ -139,6 +170,22 @@ struct ActuatorParams {
     o.brake.normally_closed = brake.normally_closed;
     o.g = T(g);
     return o;
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("R1", &ActuatorParams::R1, "-", "total ratio EM1 -> drum");
+    v("R2", &ActuatorParams::R2, "-", "total ratio EM2 -> drum");
+    v("r", &ActuatorParams::r, "m", "drum radius");
+    v("output_mass", &ActuatorParams::output_mass, "kg",
+      "drum and strap reflected to the strap, without the patient");
+    v("b0", &ActuatorParams::b0, "N s/m", "viscous friction of the output");
+    v("em1", &ActuatorParams::em1, "-", "highly geared motor (HF line)");
+    v("em2", &ActuatorParams::em2, "-", "lightly geared motor (HS line), carries the brake");
+    v("brake", &ActuatorParams::brake, "-", "disk brake on the EM2 line");
+    v("g", &ActuatorParams::g, "m/s^2", "gravitational acceleration");
   }
 };
 

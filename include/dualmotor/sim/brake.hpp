@@ -65,6 +65,31 @@ struct BrakeServoConfig {
         (1.0 - preload_fraction) * (u + progressive * u * u) / (1.0 + progressive);
     return max_torque * (pre + spring);
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("max_torque", &BrakeServoConfig::max_torque, "N m",
+      "kinetic torque at full_angle and beyond");
+    v("static_ratio", &BrakeServoConfig::static_ratio, "-", "static / kinetic capacity (>= 1)");
+    v("contact_angle", &BrakeServoConfig::contact_angle, "rad",
+      "servo angle at which the pads touch");
+    v("full_angle", &BrakeServoConfig::full_angle, "rad", "servo angle giving max_torque");
+    v("preload_fraction", &BrakeServoConfig::preload_fraction, "-",
+      "p: torque fraction reached at the preload");
+    v("preload_span", &BrakeServoConfig::preload_span, "-",
+      "u_p: normalised travel to reach the preload");
+    v("progressive", &BrakeServoConfig::progressive, "-", "kappa: progressive stiffness factor");
+    v("angle_min", &BrakeServoConfig::angle_min, "rad", "servo travel, lower end");
+    v("angle_max", &BrakeServoConfig::angle_max, "rad", "servo travel, upper end (180 deg servo)");
+    v("rate_limit", &BrakeServoConfig::rate_limit, "rad/s",
+      "servo slew rate (DS3235SG ~0.13 s/60 deg)");
+    v("delay", &BrakeServoConfig::delay, "s", "transport delay command -> servo motion");
+    v("normally_closed", &BrakeServoConfig::normally_closed, "-",
+      "true: spring-applied (closes without power); false: opens");
+    v("initial_angle", &BrakeServoConfig::initial_angle, "rad", "servo angle at t = 0");
+  }
 };
 
 /// Servo state: delayed command, rate-limited motion, the resulting brake capacity.

@@ -41,6 +41,15 @@ struct TorqueLoopConfig {
     v.positive(section, "bandwidth", bandwidth);
     v.range(section, "torque_gain", torque_gain, 0.5, 1.5);
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("bandwidth", &TorqueLoopConfig::bandwidth, "rad/s", "closed-loop current bandwidth");
+    v("torque_gain", &TorqueLoopConfig::torque_gain, "-",
+      "true torque / commanded torque (torque-constant error)");
+  }
 };
 
 /// State of a torque loop. @ingroup sim
@@ -96,6 +105,17 @@ struct Em1DriverConfig {
     v.non_negative(section, "kp", kp);
     v.non_negative(section, "ki", ki);
     v.positive(section, "max_speed", max_speed);
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("torque_loop", &Em1DriverConfig::torque_loop, "-", "current loop (ESCON: a few kHz)");
+    v("rate", &Em1DriverConfig::rate, "Hz", "velocity-loop update rate");
+    v("kp", &Em1DriverConfig::kp, "N m s/rad", "proportional gain");
+    v("ki", &Em1DriverConfig::ki, "N m/rad", "integral gain");
+    v("max_speed", &Em1DriverConfig::max_speed, "rad/s", "speed set-points are clamped to +-this");
   }
 };
 

@@ -60,6 +60,24 @@ struct LineFrictionConfig {
       }
     }
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("enabled", &LineFrictionConfig::enabled, "-",
+      "false: frictionless line (no torque, no state)");
+    v("lugre", &LineFrictionConfig::lugre, "-", "the model's parameters (used when enabled)");
+    v("elastic_fraction", &LineFrictionConfig::elastic_fraction, "-",
+      "`z_ba` as a fraction of the Coulomb deflection, [0, 1); 0 = plain LuGre (core "
+      "LuGre<double>)");
+    v("mu_load_static", &LineFrictionConfig::mu_load_static, "N m/N",
+      "static dry torque per newton of load, >= mu_load; 0 = mu_load (needs elastic_fraction > 0 "
+      "otherwise)");
+    v("elastic_damping", &LineFrictionConfig::elastic_damping, "N m s/rad",
+      "damping of the elastic (pre-sliding) deflection, >= 0, used with elastic_fraction > 0 "
+      "(instead of sigma1 there)");
+  }
 };
 
 /// State and update of one line's friction (double precision, see docs/simulator.md).

@@ -134,6 +134,29 @@ struct PatientConfig {
     v.non_negative(section, "contact_damping", contact_damping);
     v.range(section, "g", g, 0.0, 100.0);
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("mass", &PatientConfig::mass, "kg", "body mass m");
+    v("initial_mode", &PatientConfig::initial_mode, "-", "mode at t = 0");
+    v("initial_height", &PatientConfig::initial_height, "m",
+      "y at t = 0 in free mode (imposed: from the trajectory)");
+    v("fall_time", &PatientConfig::fall_time, "s", "legs give way at");
+    v("residual_support", &PatientConfig::residual_support, "-",
+      "leg force at the fall instant / body weight");
+    v("residual_time_constant", &PatientConfig::residual_time_constant, "s",
+      "decay time of that residual support");
+    v("contact_enabled", &PatientConfig::contact_enabled, "-", "floor/chair contact active");
+    v("contact_height", &PatientConfig::contact_height, "m",
+      "centre-of-mass height at which contact starts");
+    v("contact_stiffness", &PatientConfig::contact_stiffness, "N/m",
+      "unilateral contact stiffness");
+    v("contact_damping", &PatientConfig::contact_damping, "N s/m",
+      "contact damping (only while in contact)");
+    v("g", &PatientConfig::g, "m/s^2", "gravitational acceleration");
+  }
 };
 
 /// The patient body: state and one integration step (semi-implicit Euler, like the plant).

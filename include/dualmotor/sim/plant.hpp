@@ -29,6 +29,15 @@ struct StrapConfig {
     v.positive(section, "stiffness", stiffness);
     v.non_negative(section, "damping", damping);
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("stiffness", &StrapConfig::stiffness, "N/m", "k");
+    v("damping", &StrapConfig::damping, "N s/m",
+      "c (acts only while taut; the tension never goes < 0)");
+  }
 };
 
 /// Everything the plant needs. The "true" prototype is `prototype_plant_config()`
@@ -64,6 +73,23 @@ struct PlantConfig {
               "imposed mode needs at least one knot");
     }
     return v;
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("actuator", &PlantConfig::actuator, "-", "true inertias, ratios, viscous b, motor limits");
+    v("friction1", &PlantConfig::friction1, "-", "EM1 line friction, at EM1's shaft");
+    v("friction2", &PlantConfig::friction2, "-", "EM2 line friction, at EM2's shaft");
+    v("strap", &PlantConfig::strap, "-", "strap spring-damper");
+    v("brake", &PlantConfig::brake, "-", "servo, caliper and torque map");
+    v("em1_driver", &PlantConfig::em1_driver, "-", "ESCON-class velocity/torque driver");
+    v("em2_driver", &PlantConfig::em2_driver, "-", "ODrive-class current loop (300 Hz)");
+    v("patient", &PlantConfig::patient, "-", "the body on the strap");
+    v("initial_tension", &PlantConfig::initial_tension, "N",
+      "strap tension at t = 0; < 0: the patient's weight");
+    v("dt", &PlantConfig::dt, "s", "physics step");
   }
 };
 

@@ -75,6 +75,18 @@ struct EncoderConfig {
             false, false, "the delay line holds 62 samples");
     v.non_negative(section, "speed_cutoff", speed_cutoff);
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("counts_per_rev", &EncoderConfig::counts_per_rev, "-",
+      "counts per revolution after decoding (500 CPT x4)");
+    v("sample_rate", &EncoderConfig::sample_rate, "Hz", "sampling rate (<= the physics rate)");
+    v("delay", &EncoderConfig::delay, "s", "transport delay sample -> controller");
+    v("speed_cutoff", &EncoderConfig::speed_cutoff, "Hz",
+      "first-order low-pass on the speed, 0 = raw difference");
+  }
 };
 
 /// Encoder state: counts, speed from differences of counts, published through a delay.
@@ -163,6 +175,20 @@ struct LoadCellConfig {
     v.finite(section, "offset", offset);
     v.range(section, "gain_error", gain_error, -0.5, 0.5);
     v.positive(section, "range", range);
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("sample_rate", &LoadCellConfig::sample_rate, "Hz",
+      "conversions per second (HX711: 10 or 80)");
+    v("noise_sd", &LoadCellConfig::noise_sd, "N", "white noise standard deviation per sample");
+    v("resolution", &LoadCellConfig::resolution, "N", "quantisation step of the reported force");
+    v("delay", &LoadCellConfig::delay, "s", "transport delay data-ready -> controller");
+    v("offset", &LoadCellConfig::offset, "N", "zero offset (tare error)");
+    v("gain_error", &LoadCellConfig::gain_error, "-", "relative scale error");
+    v("range", &LoadCellConfig::range, "N", "reported values saturate at +-range");
   }
 };
 

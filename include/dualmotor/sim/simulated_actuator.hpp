@@ -38,6 +38,22 @@ struct SimConfig {
     load_cell.validate(v, "sim.load_cell");
     return v;
   }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("plant", &SimConfig::plant, "-", "mechanics, drivers, brake, patient");
+    v("encoder1", &SimConfig::encoder1, "-", "EM1 (RE40: 500 CPT x4)");
+    v("encoder2", &SimConfig::encoder2, "-", "EM2 (AMT-class, 8192 counts/rev)");
+    v("load_cell", &SimConfig::load_cell, "-", "HX711-class strap load cell");
+    v("seed", &SimConfig::seed, "-", "noise seed (same seed -> bit-identical run)");
+    v("clock_offset", &SimConfig::clock_offset, "us",
+      "controller clock at simulation time 0 (uptime tests)");
+    v("clock_wrap32", &SimConfig::clock_wrap32, "-",
+      "stamps pass through a wrapping 32-bit microsecond counter extended with TickExtender, as on "
+      "a microcontroller");
+  }
 };
 
 /// The sensors a fault can be injected into.

@@ -1,0 +1,185 @@
+// SPDX-License-Identifier: MIT
+// Robot description files: robots/*.json against the C++ presets, lossless round trips, every
+// field of every field list reachable from JSON, and the error messages (path + valid range).
+#include <catch2/catch.hpp>
+#include <cstring>
+#include <string>
+#include <type_traits>
+
+#include "dualmotor/core/fields.hpp"
+#include "dualmotor_sim/robot_io.hpp"
+
+using namespace dualmotor;
+using namespace dualmotor::sim;
+
+namespace {
+
+std::string repo_file(const std::string& rel) {
+  std::string here = __FILE__;  // .../tests/test_robot_io.cpp
+  here = here.substr(0, here.rfind('/'));
+  return here.substr(0, here.rfind('/')) + "/" + rel;
+}
+
+// Sets every leaf field of `x` to a value no default has (counter `k` makes each distinct).
+template <typename T>
+void perturb(T& x, int& k, int& leaves) {
+  T::visit_fields([&](const char*, auto mp, const char*, const char*) {
+    auto& v = x.*mp;
+    using M = std::decay_t<decltype(v)>;
+    ++k;
+    if constexpr (has_fields_v<M>) {
+      perturb(v, k, leaves);
+    } else {
+      ++leaves;
+      if constexpr (std::is_same_v<M, bool>) {
+        v = !v;
+      } else if constexpr (std::is_enum_v<M>) {
+        v = static_cast<M>(static_cast<int>(v) == 0 ? 1 : 0);
+      } else if constexpr (std::is_integral_v<M>) {
+        v = static_cast<M>(1000 + k);
+      } else {
+        v = 1000.0 + k + 1.0 / 3.0;  // needs all 17 digits
+      }
+    }
+  });
+}
+
+std::string load_error(const std::string& text) {
+  const RobotLoad l = parse_robot(text, "t.json");
+  CHECK_FALSE(l.ok);
+  return l.error;
+}
+
+}  // namespace
+
+TEST_CASE("robots/prototype.json is LiftConfig::prototype() + prototype_sim_config()", "[robot]") {
+  const RobotLoad l = load_robot_file(repo_file("robots/prototype.json"));
+  INFO(l.error);
+  REQUIRE(l.ok);
+  Robot expected = prototype_robot();
+  expected.notes = l.robot.notes;
+  std::string diff;
+  CHECK(same_robot(l.robot, expected, &diff));
+  INFO("first difference: " << diff);
+  CHECK(diff.empty());
+  // ... and the file is exactly what the saver writes for the prototype.
+  CHECK(robot_to_json(l.robot) == robot_to_json(expected));
+}
+
+TEST_CASE("robots/alt_333_16.json validates and its lift is for_actuator()", "[robot]") {
+  const RobotLoad l = load_robot_file(repo_file("robots/alt_333_16.json"));
+  INFO(l.error);
+  REQUIRE(l.ok);
+  const Robot& r = l.robot;
+  CHECK(r.lift.actuator.R1 == 333.0);
+  CHECK(r.lift.actuator.R2 == 16.0);
+  CHECK(r.lift.actuator.r == 0.05);
+  Robot derived = r;
+  derived.lift = LiftConfig<double>::for_actuator(r.lift.actuator, r.lift.algorithm);
+  std::string diff;
+  CHECK(same_robot(r, derived, &diff));
+  INFO("first difference: " << diff);
+  CHECK(r.lift.validate().ok());
+  CHECK(r.sim.validate().ok());
+  // The paper's figures for this architecture: 8 kg HS reflected inertia, ~0.81 m/s HS speed.
+  const Capabilities<double> c = capabilities(r.lift.actuator);
+  CHECK(c.hs_reflected_inertia == Approx(8.0).epsilon(1e-9));
+  CHECK(c.hf_max_force / 9.80665 >= 272.0);
+}
+
+TEST_CASE("robot files round-trip losslessly", "[robot]") {
+  for (const char* f : {"robots/prototype.json", "robots/alt_333_16.json"}) {
+    const RobotLoad a = load_robot_file(repo_file(f));
+    REQUIRE(a.ok);
+    const RobotLoad b = parse_robot(robot_to_json(a.robot), "again");
+    INFO(f << ": " << b.error);
+    REQUIRE(b.ok);
+    std::string diff;
+    CHECK(same_robot(a.robot, b.robot, &diff));
+    INFO(diff);
+    CHECK(robot_to_json(b.robot) == robot_to_json(a.robot));
+  }
+}
+
+TEST_CASE("every field of every field list is written and read back", "[robot]") {
+  Robot r = prototype_robot();
+  int k = 0, lift_leaves = 0, sim_leaves = 0;
+  perturb(r.lift, k, lift_leaves);
+  perturb(r.sim, k, sim_leaves);
+  CHECK(lift_leaves == 130);  // update when a field list grows
+  CHECK(sim_leaves == 105);
+  const std::string text = robot_to_json(r);
+  // Every leaf appears in the file once: count the "key": value pairs that are not objects.
+  std::size_t pairs = 0;
+  for (std::size_t p = text.find("\": "); p != std::string::npos; p = text.find("\": ", p + 1)) {
+    if (text[p + 3] != '{' && text[p + 3] != '[') ++pairs;
+  }
+  // + schema and name; - sim.plant.actuator.brake.normally_closed (flipped to true in both
+  // actuators, so equal to the controller's and not written).
+  CHECK(pairs == static_cast<std::size_t>(lift_leaves + sim_leaves) + 2 - 1);
+  const RobotLoad l = parse_robot(text, "perturbed", false);
+  INFO(l.error);
+  REQUIRE(l.ok);
+  std::string diff;
+  CHECK(same_robot(r, l.robot, &diff));
+  INFO("first difference: " << diff);
+  CHECK(diff.empty());
+  // A field that is not in the file keeps its default: break one on purpose.
+  Robot s = l.robot;
+  s.sim.load_cell.range += 1.0;
+  CHECK_FALSE(same_robot(s, l.robot, &diff));
+  CHECK(diff == "sim.load_cell.range");
+}
+
+TEST_CASE("robot file errors name the JSON path and the valid range", "[robot]") {
+  const std::string base = robot_to_json(prototype_robot());
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    const auto p = t.find(from);
+    REQUIRE(p != std::string::npos);
+    t.replace(p, from.size(), to);
+    return t;
+  };
+  CHECK_THAT(load_error(with("\"R1\": 600.0", "\"R1\": -600.0")),
+             Catch::Contains("t.json: lift.actuator.R1 = -600 is outside the valid range"));
+  CHECK_THAT(load_error(with("\"R1\": 600.0", "\"R1x\": 600.0")),
+             Catch::Contains("lift.actuator.R1x is not a field of lift.actuator"));
+  CHECK_THAT(load_error(with("\"R1\": 600.0", "\"R1\": 600.0, \"R1\": 601.0")),
+             Catch::Contains("lift.actuator.R1 appears twice"));
+  CHECK_THAT(load_error(with("\"R1\": 600.0", "\"R1\": 6e999")),
+             Catch::Contains("lift.actuator.R1 is outside the double range"));
+  CHECK_THAT(load_error(with("\"R1\": 600.0", "\"R1\": \"600\"")),
+             Catch::Contains("lift.actuator.R1 must be a number [-]"));
+  CHECK_THAT(load_error(with("\"iterations\": 40", "\"iterations\": 99999999999")),
+             Catch::Contains("lift.planner.iterations = 99999999999 is outside the valid range"));
+  CHECK_THAT(load_error(with("\"iterations\": 40", "\"iterations\": 0")),
+             Catch::Contains("lift.planner.iterations = 0 is outside the valid range [1, 200]"));
+  CHECK_THAT(load_error(with("\"algorithm\": \"dob\"", "\"algorithm\": \"zz\"")),
+             Catch::Contains("lift.algorithm = \"zz\" is not one of"));
+  CHECK_THAT(load_error(with("\"dt\": 0.0001", "\"dt\": 1.0")),
+             Catch::Contains("sim.plant.dt = 1 is outside the valid range"));
+  CHECK_THAT(load_error(with("\"em2_torque_limit\": 2.18", "\"em2_torque_limit\": 9.0")),
+             Catch::Contains("lift.force.em2_torque_limit = 9 is outside the valid range"));
+  CHECK_THAT(load_error("{\"schema\": 1"), Catch::Contains("t.json: invalid JSON at line 1"));
+  CHECK_THAT(load_error("[]"), Catch::Contains("must be a JSON object"));
+  CHECK_THAT(load_robot_file("/nonexistent/r.json").error,
+             Catch::Contains("cannot open the robot file"));
+}
+
+TEST_CASE("a minimal robot file: missing lift fields follow the actuator", "[robot]") {
+  const std::string text = R"({"schema": "dualmotor.robot/1", "name": "mini",
+    "lift": {"actuator": {"R1": 333, "R2": 16, "r": 0.05}}, "sim": {}})";
+  const RobotLoad l = parse_robot(text, "mini", false);
+  INFO(l.error);
+  REQUIRE(l.ok);
+  ActuatorParams<double> p = prototype_params<double>();
+  p.R1 = 333;
+  p.R2 = 16;
+  p.r = 0.05;
+  Robot expected = l.robot;
+  expected.lift = LiftConfig<double>::for_actuator(p);
+  expected.sim.plant.actuator = p;
+  std::string diff;
+  CHECK(same_robot(l.robot, expected, &diff));
+  INFO(diff);
+}

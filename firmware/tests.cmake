@@ -57,9 +57,8 @@ ExternalProject_Add(dualmotor_firmware_images
 add_test(NAME firmware.symbols
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/firmware_check.sh ${DUALMOTOR_FW_BUILD_DIR}/pil.elf
                  ${DUALMOTOR_FW_BUILD_DIR}/bench.elf ${DUALMOTOR_FW_BUILD_DIR}/stm32f4.elf)
-# Report-only until the controller headers stop pulling in double helpers (docs/firmware.md).
-set_tests_properties(firmware.symbols PROPERTIES LABELS firmware TIMEOUT 60
-                     ENVIRONMENT "FIRMWARE_CHECK_REPORT_ONLY=1")
+# Strict: any double helper, heap, exception runtime or printf symbol fails the test.
+set_tests_properties(firmware.symbols PROPERTIES LABELS firmware TIMEOUT 60)
 
 add_test(NAME firmware.bench.qemu
          COMMAND ${PROJECT_SOURCE_DIR}/firmware/tools/run-qemu.sh ${DUALMOTOR_FW_BUILD_DIR}/bench.elf)

@@ -4,8 +4,7 @@
 # Cortex-M4F images in build/firmware, checks their symbols, prints flash/RAM use and runs the
 # bench image in QEMU (CTest). The processor-in-the-loop tests run from the main build
 # (`make test`, label firmware; firmware/tests.cmake), which builds the images itself.
-#   FIRMWARE_CHECK_STRICT=1  fail on forbidden symbols (default: report only, until the library
-#                            headers listed in docs/firmware.md stop pulling in double code)
+#   FIRMWARE_CHECK_STRICT=0  only report forbidden symbols (default: fail on them)
 #   FIRMWARE_RUN=0           build and check only, do not run QEMU
 #   JOBS=n                   parallel build jobs (default 2)
 set -euo pipefail
@@ -33,9 +32,9 @@ cmake -S firmware -B "$build" -DCMAKE_TOOLCHAIN_FILE="$PWD/firmware/cmake/arm-no
 cmake --build "$build" -j "${JOBS:-2}"
 
 check=(scripts/firmware_check.sh)
-if [[ "${FIRMWARE_CHECK_STRICT:-0}" != 1 ]]; then
+if [[ "${FIRMWARE_CHECK_STRICT:-1}" != 1 ]]; then
   check+=(--report-only)
-  echo "firmware: symbol check is REPORT-ONLY (FIRMWARE_CHECK_STRICT=1 to enforce)"
+  echo "firmware: symbol check is REPORT-ONLY (FIRMWARE_CHECK_STRICT=0)"
 fi
 "${check[@]}" "$build"/bench.elf "$build"/pil.elf "$build"/stm32f4.elf
 

@@ -10,6 +10,10 @@ PACKAGES=(
   python3-dev python3-venv python3-pip python3-setuptools python3-wheel
   python3-pybind11 pybind11-dev python3-numpy python3-pytest python3-matplotlib
   doxygen graphviz clang-format clang-tidy valgrind
+  # Cortex-M4F firmware and its processor-in-the-loop test in QEMU (run by make test)
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  # the Monte-Carlo fall-safety campaign on Dask (python3 -m dualmotor.campaign)
+  python3-distributed
 )
 
 missing=()

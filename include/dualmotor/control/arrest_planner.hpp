@@ -178,16 +178,14 @@ struct ArrestPlannerConfig {
     v.range(section, "moving_mass", moving_mass, 0.0, 1000.0);
     v.range(section, "mass_margin", mass_margin, 0.0, 1.0);
     v.range(section, "budget", budget, 0.0, 10.0, true, false);
-    v.range(section, "distance_margin", distance_margin, 0.0, static_cast<double>(budget), false,
-            true, "must be below budget");
-    v.range(section, "a_min", a_min, 0.0, static_cast<double>(a_preferred), false, false,
-            "must not exceed a_preferred");
-    v.range(section, "a_preferred", a_preferred, 0.0, static_cast<double>(a_tolerable), true, false,
+    v.range(section, "distance_margin", distance_margin, 0.0, budget, false, true,
+            "must be below budget");
+    v.range(section, "a_min", a_min, 0.0, a_preferred, false, false, "must not exceed a_preferred");
+    v.range(section, "a_preferred", a_preferred, 0.0, a_tolerable, true, false,
             "must not exceed a_tolerable");
-    v.range(section, "a_tolerable", a_tolerable, static_cast<double>(a_preferred),
-            static_cast<double>(a_absolute), false, false,
+    v.range(section, "a_tolerable", a_tolerable, a_preferred, a_absolute, false, false,
             "must lie between a_preferred and a_absolute");
-    v.range(section, "a_absolute", a_absolute, static_cast<double>(a_tolerable), 50.0);
+    v.range(section, "a_absolute", a_absolute, a_tolerable, 50.0);
     v.range(section, "g", g, 0.0, 100.0, true, false);
     v.range(section, "iterations", iterations, 8.0, 200.0);
   }

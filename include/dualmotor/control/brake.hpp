@@ -36,8 +36,8 @@ struct ServoParams {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.positive(section, "pulse_min_us", pulse_min_us);
-    v.range(section, "pulse_max_us", pulse_max_us, static_cast<double>(pulse_min_us),
-            Validation::kInf, true, true, "must exceed pulse_min_us");
+    v.range(section, "pulse_max_us", pulse_max_us, pulse_min_us, Validation::kInf, true, true,
+            "must exceed pulse_min_us");
     v.positive(section, "angle_range", angle_range);
     v.range(section, "max_speed", max_speed, 0.0, 1000.0, true, false);
     v.range(section, "delay", delay, 0.0, 2.0);
@@ -106,13 +106,11 @@ struct BrakeCalibration {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.positive(section, "k", k);
-    v.range(section, "angle_open", angle_open, 0.0, static_cast<double>(angle_contact), false, true,
+    v.range(section, "angle_open", angle_open, 0.0, angle_contact, false, true,
             "must lie in [0, angle_contact)");
-    v.range(section, "angle_contact", angle_contact, static_cast<double>(angle_open),
-            static_cast<double>(angle_max), true, true,
+    v.range(section, "angle_contact", angle_contact, angle_open, angle_max, true, true,
             "must lie between angle_open and angle_max");
-    v.range(section, "angle_max", angle_max, static_cast<double>(angle_contact),
-            static_cast<double>(servo.angle_range), true, false,
+    v.range(section, "angle_max", angle_max, angle_contact, servo.angle_range, true, false,
             "must lie in (angle_contact, servo.angle_range]");
     servo.validate(v, section);
   }

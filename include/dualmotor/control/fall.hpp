@@ -29,7 +29,7 @@ struct FallDetectorConfig {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "v_detect", v_detect, 0.0, 10.0, true, false);
-    v.range(section, "hysteresis", hysteresis, 0.0, static_cast<double>(v_detect), false, true,
+    v.range(section, "hysteresis", hysteresis, 0.0, v_detect, false, true,
             "must be below v_detect");
     v.range(section, "min_periods", min_periods, 1.0, 1000.0);
     v.range(section, "debounce_time", debounce_time, 0.0, 1.0);

@@ -79,7 +79,7 @@ struct PredictiveFallDetectorConfig {
     v.range(section, "v_detect", v_detect, 0.0, 10.0, true, false);
     v.range(section, "v_low", v_low, 0.0, 10.0, true, false);
     v.range(section, "latency", latency, 0.0, 2.0);
-    v.range(section, "v_predicted", v_predicted, static_cast<double>(v_low), 10.0, false, false,
+    v.range(section, "v_predicted", v_predicted, v_low, 10.0, false, false,
             "must be at least v_low");
     v.range(section, "force_fraction", force_fraction, 0.0, 2.0, true, false);
     v.non_negative(section, "force_rate", force_rate);

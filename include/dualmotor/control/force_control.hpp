@@ -131,7 +131,7 @@ struct ForceControlConfig {
     const char* sec = "force_control";
     friction.validate(v, "force_control.friction");
     v.positive(sec, "em1_speed_limit", em1_speed_limit);
-    const double lim = static_cast<double>(em1_speed_limit);
+    const S lim = em1_speed_limit;
     v.range(sec, "em1_offset_speed", em1_offset_speed, -lim, lim, false, false,
             "within EM1's speed limit em1_speed_limit");
     v.positive(sec, "em1_offset_ramp", em1_offset_ramp);

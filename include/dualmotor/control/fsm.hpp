@@ -305,7 +305,7 @@ struct FsmConfig {
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "max_switch_speed", max_switch_speed, 0.0, 1.0);
     v.range(section, "mass_min", mass_min, 1.0, 500.0, false, false);
-    v.range(section, "mass_max", mass_max, static_cast<double>(mass_min), 1000.0, true, false,
+    v.range(section, "mass_max", mass_max, mass_min, 1000.0, true, false,
             "must exceed mass_min and be at most 1000 kg");
   }
   /// Every invalid field.

@@ -138,8 +138,8 @@ class LiftController {
   Validation configure(const LiftConfig<S>& cfg) noexcept {
     Validation v = cfg.validate();
     if (fsm_.mode() != Mode::kTransfer && fsm_.mode() != Mode::kFault) {
-      v.add(Issue{"lift", "mode", static_cast<double>(fsm_.mode()), 0.0, 0.0, false, false,
-                  "configure() is accepted only in Transfer (0) or Fault (4) mode"});
+      v.add(Issue{"lift", "mode", detail::widen_int(static_cast<int>(fsm_.mode())), 0.0, 0.0, false,
+                  false, "configure() is accepted only in Transfer (0) or Fault (4) mode"});
     }
     if (!v.ok()) return v;
     configure_unchecked(cfg, v);

@@ -56,30 +56,13 @@ struct ArrestPlannerTuning {
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "mass_margin", mass_margin, 0.0, 1.0);
     v.range(section, "budget", budget, 0.0, 5.0, true, false);
-    v.range(section, "distance_margin", distance_margin, 0.0, static_cast<double>(budget), false,
-            true, "must lie in [0, budget)");
+    v.range(section, "distance_margin", distance_margin, 0.0, budget, false, true,
+            "must lie in [0, budget)");
     v.range(section, "a_min", a_min, 0.0, 20.0);
-    v.range(section, "a_preferred", a_preferred, static_cast<double>(a_min), 20.0);
-    v.range(section, "a_tolerable", a_tolerable, static_cast<double>(a_preferred), 20.0);
-    v.range(section, "a_absolute", a_absolute, static_cast<double>(a_tolerable), 50.0);
+    v.range(section, "a_preferred", a_preferred, a_min, 20.0);
+    v.range(section, "a_tolerable", a_tolerable, a_preferred, 20.0);
+    v.range(section, "a_absolute", a_absolute, a_tolerable, 50.0);
     v.range(section, "iterations", iterations, 1.0, 200.0);
-  }
-
-  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
-  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
-  template <typename V>
-  static void visit_fields(V&& v) {
-    v("mass_margin", &ArrestPlannerTuning::mass_margin, "-",
-      "plan for `m (1 + mass_margin)` (weighing error)");
-    v("budget", &ArrestPlannerTuning::budget, "m",
-      "height budget from the fall's onset (knee height)");
-    v("distance_margin", &ArrestPlannerTuning::distance_margin, "m",
-      "kept unused out of the budget (discretisation)");
-    v("a_min", &ArrestPlannerTuning::a_min, "m/s^2", "never plan a gentler deceleration than this");
-    v("a_preferred", &ArrestPlannerTuning::a_preferred, "m/s^2", "comfortable deceleration");
-    v("a_tolerable", &ArrestPlannerTuning::a_tolerable, "m/s^2", "tolerable deceleration");
-    v("a_absolute", &ArrestPlannerTuning::a_absolute, "m/s^2", "never plan more than this");
-    v("iterations", &ArrestPlannerTuning::iterations, "-", "bisection iterations per plan");
   }
 
   /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
@@ -189,39 +172,6 @@ struct LiftConfig {
     v("em2_release_time", &LiftConfig::em2_release_time, "s",
       "ramp of EM2's torque to 0 once the brake holds");
   }
-
-  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
-  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
-  template <typename V>
-  static void visit_fields(V&& v) {
-    v("actuator", &LiftConfig::actuator, "-", "the actuator (the robot's mechanics)");
-    v("algorithm", &LiftConfig::algorithm, "-", "preset `force` was built from (reported)");
-    v("force", &LiftConfig::force, "-", "assistance force controller");
-    v("brake", &LiftConfig::brake, "-", "servo angle <-> brake torque");
-    v("detector_kind", &LiftConfig::detector_kind, "-", "which fall detector");
-    v("detector", &LiftConfig::detector, "-", "the paper's speed detector");
-    v("predictive", &LiftConfig::predictive, "-", "the predictive detector");
-    v("arrest", &LiftConfig::arrest, "-", "arrest sequence (law, a_d, gain k...)");
-    v("planner", &LiftConfig::planner, "-", "the planner law's budget and limits");
-    v("weighing", &LiftConfig::weighing, "-", "patient weighing in Transfer");
-    v("safety", &LiftConfig::safety, "-", "measurement checks");
-    v("fsm", &LiftConfig::fsm, "-", "guard tuning");
-    v("transfer_speed", &LiftConfig::transfer_speed, "m/s", "Transfer speed at jog = 1");
-    v("recovery_speed", &LiftConfig::recovery_speed, "m/s", "FallRecovery's speed limit");
-    v("recovery_gain", &LiftConfig::recovery_gain, "1/s", "FallRecovery position loop gain");
-    v("recovery_tolerance", &LiftConfig::recovery_tolerance, "m",
-      "|x0 - target| counted as arrived");
-    v("recovery_settle", &LiftConfig::recovery_settle, "s",
-      "arrived and still for this long: RecoveryDone");
-    v("unloading_force", &LiftConfig::unloading_force, "N",
-      "unloading force after reset (paper: 200 N)");
-    v("unloading_rate", &LiftConfig::unloading_rate, "N/s",
-      "rate limit of the unloading force set-point");
-    v("brake_settle_time", &LiftConfig::brake_settle_time, "s",
-      "wait after the servo estimate reached its target");
-    v("em2_release_time", &LiftConfig::em2_release_time, "s",
-      "ramp of EM2's torque to 0 once the brake holds");
-  }
 };
 
 /// Everything that follows from a LiftConfig's actuator and calibration, computed once by
@@ -297,9 +247,8 @@ Validation LiftConfig<S>::validate() const noexcept {
   // The lift's own fields, bounded by the actuator's capabilities when it is valid.
   const bool act_ok = actuator.validate().ok();
   const Capabilities<S> caps = act_ok ? capabilities(actuator) : Capabilities<S>{};
-  const double hf_speed =
-      act_ok ? static_cast<double>(actuator.em1.no_load_speed() * actuator.r / actuator.R1) : 10.0;
-  const double hs_force = act_ok ? static_cast<double>(caps.hs_nominal_force) : 1e5;
+  const S hf_speed = act_ok ? actuator.em1.no_load_speed() * actuator.r / actuator.R1 : S(10);
+  const S hs_force = act_ok ? caps.hs_nominal_force : S(1e5);
   v.range("lift", "transfer_speed", transfer_speed, 0.0, hf_speed, true, false,
           "must not exceed EM1's no-load output speed");
   v.range("lift", "recovery_speed", recovery_speed, 0.0, hf_speed, true, false,
@@ -315,27 +264,26 @@ Validation LiftConfig<S>::validate() const noexcept {
   if (!act_ok) return v;  // the cross-checks below compare with a valid actuator
 
   // Cross-checks: every coupling between the parts and the actuator.
-  v.range("lift.weighing", "g", weighing.g, static_cast<double>(actuator.g),
-          static_cast<double>(actuator.g), false, false, "must equal actuator.g");
-  v.range("lift.predictive", "g", predictive.g, static_cast<double>(actuator.g),
-          static_cast<double>(actuator.g), false, false, "must equal actuator.g");
+  v.range("lift.weighing", "g", weighing.g, actuator.g, actuator.g, false, false,
+          "must equal actuator.g");
+  v.range("lift.predictive", "g", predictive.g, actuator.g, actuator.g, false, false,
+          "must equal actuator.g");
   // The force controller's limits may be tuned down, never above what this actuator gives.
   const S tau2 = actuator.em2.usable_peak_torque();
-  v.range("lift.force_control", "em2_torque_limit", force.em2_torque_limit, 0.0,
-          static_cast<double>(tau2), true, false,
+  v.range("lift.force_control", "em2_torque_limit", force.em2_torque_limit, 0.0, tau2, true, false,
           "must not exceed actuator.em2's usable peak torque");
   v.range("lift.force_control", "em1_speed_limit", force.em1_speed_limit, 0.0,
-          static_cast<double>(actuator.em1.no_load_speed()), true, false,
+          actuator.em1.no_load_speed(), true, false,
           "must not exceed actuator.em1's no-load speed");
   v.range("lift.force_control", "max_feedback_force", force.max_feedback_force, 0.0,
-          static_cast<double>(tau2 * actuator.R2 / actuator.r), true, false,
+          tau2 * actuator.R2 / actuator.r, true, false,
           "must not exceed the strap force of EM2's peak torque, R2 tau2 / r");
   // The brake calibration must describe this actuator's brake: an identified calibration may
   // differ from the nominal capacity (the prototype identifies 6.59 N m for a nominal 6.0),
   // one from another robot (a 1 N m brake) may not.
-  const double cal = static_cast<double>(brake.max_torque());
-  const double cap = static_cast<double>(actuator.brake.max_torque);
-  v.range("lift.brake", "max_torque", cal, 0.75 * cap, 1.25 * cap, false, false,
+  const S cal = brake.max_torque();
+  const S cap = actuator.brake.max_torque;
+  v.range("lift.brake", "max_torque", cal, S(0.75) * cap, S(1.25) * cap, false, false,
           "the calibration's fully closed torque k (angle_max - angle_contact) must match "
           "actuator.brake.max_torque within 25 % (identified vs nominal)");
   return v;

@@ -184,13 +184,12 @@ struct SafetyConfig {
     v.non_negative(section, "force_margin", force_margin);
     v.range(section, "force_max_factor", force_max_factor, 1.0, 10.0);
     v.positive(section, "dt_min", dt_min);
-    v.range(section, "dt_max", dt_max, static_cast<double>(dt_min), 1.0, true, false,
-            "must exceed dt_min");
+    v.range(section, "dt_max", dt_max, dt_min, 1.0, true, false, "must exceed dt_min");
     v.range(section, "encoder_stale_periods", encoder_stale_periods, 1.0, 1e6);
     v.positive(section, "load_cell_max_age", load_cell_max_age);
     v.non_negative(section, "clock_tolerance", clock_tolerance);
-    v.range(section, "max_time_jump", max_time_jump, static_cast<double>(dt_max), Validation::kInf,
-            false, true, "must be >= dt_max");
+    v.range(section, "max_time_jump", max_time_jump, dt_max, Validation::kInf, false, true,
+            "must be >= dt_max");
   }
   /// Every invalid field.
   Validation validate() const noexcept {

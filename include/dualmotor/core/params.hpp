@@ -50,8 +50,8 @@ struct MotorParams {
     v.non_negative(section, "resistance", resistance);
     v.positive(section, "supply_voltage", supply_voltage);
     v.positive(section, "continuous_torque", continuous_torque);
-    v.range(section, "peak_torque", peak_torque, static_cast<double>(continuous_torque),
-            Validation::kInf, false, true, "must be >= continuous_torque");
+    v.range(section, "peak_torque", peak_torque, continuous_torque, Validation::kInf, false, true,
+            "must be >= continuous_torque");
     v.range(section, "gearbox_ratio", gearbox_ratio, 1.0, Validation::kInf, false, true);
     v.non_negative(section, "gearbox_torque_limit", gearbox_torque_limit, "0 means no limit");
   }
@@ -135,8 +135,8 @@ struct ActuatorParams {
     em2.validate(v, "actuator.em2");
     brake.validate(v, "actuator.brake");
     if (is_finite(R1) && is_finite(em1.gearbox_ratio) && em1.gearbox_ratio > R1) {
-      v.range("actuator.em1", "gearbox_ratio", em1.gearbox_ratio, 1.0, static_cast<double>(R1),
-              false, false, "a motor gearbox cannot exceed the line's total ratio R1");
+      v.range("actuator.em1", "gearbox_ratio", em1.gearbox_ratio, 1.0, R1, false, false,
+              "a motor gearbox cannot exceed the line's total ratio R1");
     }
     return v;
   }

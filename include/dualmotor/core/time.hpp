@@ -29,16 +29,29 @@ inline constexpr Tick kNoStamp = std::numeric_limits<Tick>::min();
 /// times. @rt_safe
 template <typename S>
 constexpr S to_seconds(Tick d) noexcept {
+  // Within +-2^31 us (35.8 min) through a 32-bit integer: the same value (both conversions
+  // round the exact integer), one FPU instruction instead of a 64-bit library call on an MCU.
+  if (d >= -2147483647 && d <= 2147483647) {
+    return static_cast<S>(static_cast<std::int32_t>(d)) / static_cast<S>(kTicksPerSecond);
+  }
   return static_cast<S>(d) / static_cast<S>(kTicksPerSecond);
 }
 
-/// `s` seconds as ticks, rounded to the nearest microsecond; saturates at +-2^62 us and maps
-/// NaN to 0 (callers validate durations before converting). @rt_safe
+/// `s` seconds as ticks, rounded to the nearest microsecond; NaN maps to 0 (callers validate
+/// durations before converting). Saturates at +-2^62 us in double, and at +-(2^31 - 1) us
+/// (35.8 min) in float, whose 24-bit mantissa has no finer use for longer spans, so that the
+/// firmware converts with the FPU's 32-bit instruction instead of a 64-bit helper. @rt_safe
 template <typename S>
 constexpr Tick to_ticks(S s) noexcept {
   const S us = s * static_cast<S>(kTicksPerSecond);
-  constexpr S lim = static_cast<S>(Tick(1) << 62);
   if (!(us == us)) return 0;
+  if (sizeof(S) < 8) {
+    constexpr S lim32 = static_cast<S>(2147483520);  // the largest float below 2^31
+    if (us >= lim32) return 2147483520;
+    if (us <= -lim32) return -2147483520;
+    return static_cast<Tick>(static_cast<std::int32_t>(us >= S(0) ? us + S(0.5) : us - S(0.5)));
+  }
+  constexpr S lim = static_cast<S>(Tick(1) << 62);
   if (us >= lim) return Tick(1) << 62;
   if (us <= -lim) return -(Tick(1) << 62);
   return static_cast<Tick>(us >= S(0) ? us + S(0.5) : us - S(0.5));

@@ -28,6 +28,25 @@ using Same = typename SameType<T>::type;
 /// `v` as a double (exact, no conversion needed).
 inline double widen(double v) noexcept { return v; }
 
+/// An integer as a double, exact for |v| < 2^53, built from its bits with integer operations
+/// (no soft-float helper on a single-precision FPU).
+inline double widen_int(long long v) noexcept {
+  if (v == 0) return 0.0;
+  const bool neg = v < 0;
+  unsigned long long m =
+      neg ? 0ull - static_cast<unsigned long long>(v) : static_cast<unsigned long long>(v);
+  int e = 63;
+  while ((m >> e) == 0ull) --e;  // highest set bit
+  const unsigned long long frac =
+      e >= 52 ? (m >> (e - 52)) & ((1ull << 52) - 1ull) : (m << (52 - e)) & ((1ull << 52) - 1ull);
+  const unsigned long long bits =
+      (neg ? (1ull << 63) : 0ull) | (static_cast<unsigned long long>(e + 1023) << 52) | frac;
+  double d;
+  static_assert(sizeof d == sizeof bits, "double must be 64 bits");
+  __builtin_memcpy(&d, &bits, sizeof d);
+  return d;
+}
+
 /// `v` as a double, exactly, by rebuilding the bit pattern with integer operations: the same
 /// value as `static_cast<double>(v)` without the double soft-float helper that the conversion
 /// costs on a single-precision FPU (the firmware's symbol check forbids it).
@@ -149,14 +168,18 @@ class Validation {
                 hi_open, note});
     }
   }
-  /// Checks `lo <= value <= hi` for an integer `value` (compared in double).
+  /// Checks `lo <= value <= hi` for an integer `value`, in integers (the bounds are integral
+  /// constants; no floating-point arithmetic at run time).
   template <typename T, std::enable_if_t<std::is_integral<T>::value, int> = 0>
-  void range(const char* section, const char* field, T value, double lo, double hi,
+  void range(const char* section, const char* field, T value, long long lo, long long hi,
              bool lo_open = false, bool hi_open = false, const char* note = nullptr) noexcept {
-    const double v = static_cast<double>(value);
+    const long long v = static_cast<long long>(value);
     const bool above = lo_open ? v > lo : v >= lo;
     const bool below = hi_open ? v < hi : v <= hi;
-    if (!above || !below) add(Issue{section, field, v, lo, hi, lo_open, hi_open, note});
+    if (!above || !below) {
+      add(Issue{section, field, detail::widen_int(v), detail::widen_int(lo), detail::widen_int(hi),
+                lo_open, hi_open, note});
+    }
   }
   /// value > 0 and finite.
   template <typename T>

@@ -321,16 +321,19 @@ def campaign_section(work, figs, L):
              f"{budget:.2f} m from the onset and never reached the knee contact ('strap output': "
              "the same for the strap's height, which the planner budgets; the strap stretches "
              "by F/k, 2-7 cm under arrest forces); fractions are over the falls that started in "
-             "Assistance.\n")
-    L.append("| arm | kept within %.2f m (CoM) | strap output within it | detected | contact | drop from onset median / p95 [m] "
+             "Assistance. 'Assistance refused': with the planner law the controller's interlock "
+             "refuses Assistance when a fall of that patient could not be kept within the budget "
+             "at the tolerable deceleration (such a patient is only lifted in Transfer); those "
+             "cases are not in the other columns.\n")
+    L.append("| arm | Assistance refused | kept within %.2f m (CoM) | strap output within it | detected | contact | drop from onset median / p95 [m] "
              "| drop from detection median / p95 [m] | mean decel. median / p95 [m/s^2] "
              "| peak decel. without contact median / p95 [m/s^2] | false alarms |" % budget)
-    L.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    L.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
         fa = r.get("false_alarms")
-        fa_text = "-" if fa is None else f"{fa} of {r['normal']} ({100 * r['false_alarm_rate']:.1f} %)"
+        fa_text = "-" if fa is None else f"{fa} of {r['normal_assisted']} ({100 * r['false_alarm_rate']:.1f} %)"
         L.append(f"| {r['law']} law + {r['detector'].replace('_', ' ')} | "
-                 f"{100 * r['kept']:.1f} % | {100 * r['kept_x0']:.1f} % | "
+                 f"{100 * r['refused']:.1f} % | {100 * r['kept']:.1f} % | {100 * r['kept_x0']:.1f} % | "
                  f"{100 * r['detected']:.1f} % | "
                  f"{100 * r['contact']:.1f} % | {f(r['drop_onset_median'], 2)} / "
                  f"{f(r['drop_onset_p95'], 2)} | {f(r['drop_detect_median'], 2)} / "

@@ -102,7 +102,7 @@ bool parse_campaign_detector(const std::string& s, CampaignDetector& out) noexce
   return true;
 }
 
-bool campaign_arms_available() noexcept { return false; }
+bool campaign_arms_available() noexcept { return true; }
 
 std::string CampaignOptions::validate() const {
   std::ostringstream os;
@@ -356,7 +356,17 @@ LiftConfig<double> sample_lift_config(const CampaignOptions& opt, const Scenario
   // Commissioning measures the servo: the controller's servo model (its angle estimate and,
   // with the planner, the planned dead time and force rate) knows the sampled slew rate. The
   // brake's capacity is not re-identified (the controller keeps the nominal calibration).
-  if (opt.informed_planner) c.brake.servo.max_speed = s.servo_rate;
+  if (opt.informed_planner) {
+    c.brake.servo.max_speed = s.servo_rate;
+    c.brake.servo.delay = s.servo_delay;
+  }
+  c.arrest.method = opt.law == CampaignLaw::kPlanner ? ArrestLaw::kPlanner : ArrestLaw::kPaper;
+  c.detector_kind = opt.detector == CampaignDetector::kPredictive ? FallDetectorKind::kPredictive
+                                                                  : FallDetectorKind::kPaperSpeed;
+  c.predictive.v_detect *= s.detect_scale;
+  c.predictive.v_low *= s.detect_scale;
+  c.predictive.v_predicted *= s.detect_scale;
+  c.predictive.debounce_time = s.debounce;
   return c;
 }
 
@@ -392,7 +402,7 @@ CampaignRecord run_campaign_sample(const CampaignOptions& opt, const CampaignSam
   std::array<double, 64> yd_hist{};
   const int lag = std::max(1, std::min(63, static_cast<int>(std::lround(0.02 / dt))));
   long k = 0;
-  bool started = false, detected = false, recovery = false;
+  bool started = false, detected = false, recovery = false, planned = false;
   double onset_y = 0, onset_x0 = 0, low_y = 0, low_x0 = 0, t_low = 0, t_peak = 0;
   double det_time = 0, det_height = 0, low_enc = 0, t_recovery = 0;
   while (run->step()) {
@@ -439,6 +449,11 @@ CampaignRecord run_campaign_sample(const CampaignOptions& opt, const CampaignSam
       if (!falls) break;  // a false alarm: nothing more to measure
     }
     if (detected && !recovery) low_enc = std::min(low_enc, st.x0);
+    if (detected && !planned && opt.law == CampaignLaw::kPlanner && st.mode == Mode::kFallArrest) {
+      planned = true;  // the first plan, made at the detection
+      o.plan_decel = st.arrest_a_d;
+      o.plan_status = static_cast<double>(static_cast<int>(st.arrest_status));
+    }
     if (!recovery && st.mode == Mode::kFallRecovery) {
       recovery = true;
       t_recovery = t;

@@ -460,29 +460,33 @@ int run(const Args& a) {
       static_cast<unsigned long long>(total_runs), static_cast<unsigned long long>(pending_runs),
       threads, wall, out["runs_per_second"].get<double>(), out["runs_per_cpu_second"].get<double>(),
       opt.physics_rate);
-  std::printf("  %-7s %-8s %-12s %6s | %-8s %-8s %-8s %-14s %-14s | %s\n", "set", "law", "detector",
-              "runs", "detected", "kept", "contact", "drop med/p95", "peak a med/p95",
+  std::printf("  %-7s %-8s %-12s %9s | %-8s %-8s %-8s %-14s %-14s | %s\n", "set", "law", "detector",
+              "assisted", "detected", "kept", "contact", "drop med/p95", "peak a med/p95",
               "false alarms");
   for (const json& s : out["arms"]) {
     auto num = [](const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); };
     if (s["set"] == "falls") {
       std::printf(
-          "  %-7s %-8s %-12s %6zu | %7.1f%% %7.1f%% %7.1f%% %5.2f / %5.2f m  %5.1f / %5.1f  |\n",
+          "  %-7s %-8s %-12s %4zu/%-4zu | %7.1f%% %7.1f%% %7.1f%% %5.2f / %5.2f m  %5.1f / %5.1f  "
+          "|\n",
           s["set"].get<std::string>().c_str(), s["law"].get<std::string>().c_str(),
-          s["detector"].get<std::string>().c_str(), s["runs"].get<std::size_t>(),
-          100 * s["detected_fraction"].get<double>(), 100 * s["kept_fraction"].get<double>(),
-          100 * s["contact_fraction"].get<double>(), num(s["drop_onset"]["median"]),
-          num(s["drop_onset"]["p95"]), num(s["peak_decel"]["median"]), num(s["peak_decel"]["p95"]));
+          s["detector"].get<std::string>().c_str(), s["assisted"].get<std::size_t>(),
+          s["runs"].get<std::size_t>(), 100 * s["detected_fraction"].get<double>(),
+          100 * s["kept_fraction"].get<double>(), 100 * s["contact_fraction"].get<double>(),
+          num(s["drop_onset"]["median"]), num(s["drop_onset"]["p95"]),
+          num(s["peak_decel"]["median"]), num(s["peak_decel"]["p95"]));
     } else {
-      std::printf("  %-7s %-8s %-12s %6zu | %-56s | %zu (%.1f %%)\n",
+      std::printf("  %-7s %-8s %-12s %4zu/%-4zu | %-56s | %zu (%.1f %%)\n",
                   s["set"].get<std::string>().c_str(), s["law"].get<std::string>().c_str(),
-                  s["detector"].get<std::string>().c_str(), s["runs"].get<std::size_t>(), "",
-                  s["false_alarms"].get<std::size_t>(), 100 * s["false_alarm_rate"].get<double>());
+                  s["detector"].get<std::string>().c_str(), s["assisted"].get<std::size_t>(),
+                  s["runs"].get<std::size_t>(), "", s["false_alarms"].get<std::size_t>(),
+                  100 * s["false_alarm_rate"].get<double>());
     }
   }
   std::printf(
       "\n(kept: CoM drop from the onset <= %.2f m and no contact, over the runs that were in "
-      "Assistance at the onset)\n",
+      "Assistance at the onset; assisted/runs: the planner law's interlock refuses Assistance when "
+      "a fall could not be kept)\n",
       opt.budget);
   return 0;
 }

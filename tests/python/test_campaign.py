@@ -113,5 +113,8 @@ def test_summary_counts_every_arm(dask_dir):
     rows = campaign.summarize(rec)
     assert {(r["law"], r["detector"]) for r in rows} == set(campaign.arms_of(rec))
     for r in rows:
-        assert 0.0 <= r["kept"] <= 1.0 and r["falls"] == 5 and r["normal"] == 5
+        assert r["falls"] == 5 and r["normal"] == 5
+        if r["assisted"]:  # the planner's interlock may refuse every case of a tiny sample
+            assert 0.0 <= r["kept"] <= 1.0
+        assert r["refused"] == 1.0 - r["assisted"] / 5
         assert r["false_alarms"] == sum(r["false_alarms_by_type"].values())

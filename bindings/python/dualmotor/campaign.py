@@ -377,6 +377,7 @@ def summarize(rec: np.ndarray, budget: float = 0.40) -> List[dict]:
         if f.size:
             row.update(
                 falls=int(f.size), assisted=int(fa.size),
+                refused=float(np.mean(f["assisted"] == 0)),
                 kept=float(np.mean((fa["drop_onset"] <= budget) & (fa["contact"] == 0)))
                 if fa.size else float("nan"),
                 kept_x0=float(np.mean((fa["drop_onset_x0"] <= budget) & (fa["contact"] == 0)))
@@ -402,7 +403,8 @@ def summarize(rec: np.ndarray, budget: float = 0.40) -> List[dict]:
         n = select(rec, "normal", law, det)
         na = n[n["assisted"] == 1]
         if n.size:
-            row.update(normal=int(n.size), false_alarms=int(np.sum(na["detected"])),
+            row.update(normal=int(n.size), normal_assisted=int(na.size),
+                       false_alarms=int(np.sum(na["detected"])),
                        false_alarm_rate=float(np.mean(na["detected"])) if na.size else float("nan"))
             row["false_alarms_by_type"] = {
                 NORMAL_TYPES[t]: int(np.sum(na["detected"][na["type"] == t])) for t in range(4)}

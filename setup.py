@@ -55,9 +55,11 @@ class CMakeBuild(build_ext):
             target = Path(self.get_ext_fullpath(ext.name)).resolve()
             target.parent.mkdir(parents=True, exist_ok=True)
             for f in built.iterdir():
-                # The extension only (the stubs _dualmotor.pyi come as package data).
+                # The extension and its stubs, generated at build time (not in the source tree).
                 if f.name.startswith("_dualmotor") and f.suffix in (".so", ".pyd"):
                     shutil.copy2(f, target)
+                elif f.name == "_dualmotor.pyi":
+                    shutil.copy2(f, target.parent / f.name)
 
 
 setup(ext_modules=[CMakeExtension("dualmotor._dualmotor")], cmdclass={"build_ext": CMakeBuild})

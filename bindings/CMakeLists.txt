@@ -16,10 +16,9 @@ target_compile_definitions(_dualmotor PRIVATE DUALMOTOR_VERSION_STRING="${PROJEC
 set(DUALMOTOR_PY_DIR ${CMAKE_BINARY_DIR}/python/dualmotor)
 set_target_properties(_dualmotor PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${DUALMOTOR_PY_DIR})
 
-# Pure-Python layer, stubs and marker, copied next to the extension on every build.
+# Pure-Python layer and marker, copied next to the extension on every build.
 file(GLOB DUALMOTOR_PY_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/python/dualmotor/*.py
-     ${CMAKE_CURRENT_SOURCE_DIR}/python/dualmotor/*.pyi
      ${CMAKE_CURRENT_SOURCE_DIR}/python/dualmotor/py.typed)
 set(DUALMOTOR_PY_COPIES "")
 foreach(f IN LISTS DUALMOTOR_PY_SOURCES)
@@ -29,14 +28,25 @@ foreach(f IN LISTS DUALMOTOR_PY_SOURCES)
                      DEPENDS ${f})
   list(APPEND DUALMOTOR_PY_COPIES ${DUALMOTOR_PY_DIR}/${n})
 endforeach()
-add_custom_target(dualmotor_python ALL DEPENDS _dualmotor ${DUALMOTOR_PY_COPIES})
+# The type stubs, generated from the built extension (never committed): every docstring comes
+# from the bindings, most of them from the structs' field lists.
+set(DUALMOTOR_PY_STUB ${DUALMOTOR_PY_DIR}/_dualmotor.pyi)
+add_custom_command(
+  OUTPUT ${DUALMOTOR_PY_STUB}
+  COMMAND ${CMAKE_COMMAND} -E env "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
+          ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/gen_stubs.py --out ${DUALMOTOR_PY_STUB}
+  DEPENDS _dualmotor ${DUALMOTOR_PY_COPIES} ${PROJECT_SOURCE_DIR}/scripts/gen_stubs.py
+  COMMENT "Generating the type stubs _dualmotor.pyi"
+  VERBATIM)
+add_custom_target(dualmotor_python ALL DEPENDS _dualmotor ${DUALMOTOR_PY_COPIES}
+                                               ${DUALMOTOR_PY_STUB})
 
 # Install layout used by setup.py (pip): the package directory at the install root.
 set(DUALMOTOR_PY_INSTALL_DIR "python" CACHE STRING "Install dir of the Python package (pip build)")
 install(TARGETS _dualmotor LIBRARY DESTINATION ${DUALMOTOR_PY_INSTALL_DIR}/dualmotor
         COMPONENT python EXCLUDE_FROM_ALL)
-install(FILES ${DUALMOTOR_PY_SOURCES} DESTINATION ${DUALMOTOR_PY_INSTALL_DIR}/dualmotor
-        COMPONENT python EXCLUDE_FROM_ALL)
+install(FILES ${DUALMOTOR_PY_SOURCES} ${DUALMOTOR_PY_STUB}
+        DESTINATION ${DUALMOTOR_PY_INSTALL_DIR}/dualmotor COMPONENT python EXCLUDE_FROM_ALL)
 
 if(DUALMOTOR_BUILD_TESTS)
   add_test(NAME python:pytest

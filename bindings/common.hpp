@@ -14,6 +14,9 @@
 #include <utility>
 #include <vector>
 
+#include <deque>
+
+#include <dualmotor/core/fields.hpp>
 #include <dualmotor/core/validation.hpp>
 
 namespace dualmotor::py_bindings {
@@ -110,6 +113,15 @@ class StructBinder {
     return *this;
   }
 
+  /// Every entry of T's field list (dualmotor/core/fields.hpp) as a field, in its order; the
+  /// docstring is the list's doc followed by its unit, e.g. "drum radius [m]".
+  StructBinder& fields() {
+    T::visit_fields([this](const char* name, auto member, const char* unit, const char* doc) {
+      field(name, member, field_doc(doc, unit));
+    });
+    return *this;
+  }
+
   /// A field exposed through getter/setter functions (e.g. text or fixed arrays).
   template <typename Get, typename Set>
   StructBinder& property(const char* name, Get get, Set set, const char* doc) {
@@ -182,6 +194,13 @@ class StructBinder {
   }
 
  private:
+  // Docstrings built from the field lists live as long as the module (pybind11 keeps pointers).
+  static const char* field_doc(const char* doc, const char* unit) {
+    static std::deque<std::string> store;
+    store.push_back(std::string(doc) + " [" + unit + "]");
+    return store.back().c_str();
+  }
+
   using ElementTypes = std::map<std::string, std::function<py::object(const py::handle&)>>;
 
   static py::object plain(const py::object& v) {

@@ -90,15 +90,7 @@ void bind_pid(py::module_& m) {
   {
     StructBinder<PidConfig<S>> b(m, "PidConfig",
                                  "PID parameters ([u] = output unit, [e] = error).");
-    b.field("kp", &PidConfig<S>::kp, "Proportional gain [u/e]")
-        .field("ki", &PidConfig<S>::ki, "Integral gain [u/(e s)]")
-        .field("kd", &PidConfig<S>::kd, "Derivative gain on the measurement [u s/e]")
-        .field("derivative_time_constant", &PidConfig<S>::derivative_time_constant,
-               "Derivative filter tau [s], 0 = unfiltered")
-        .field("output_min", &PidConfig<S>::output_min, "Lower output limit [u]")
-        .field("output_max", &PidConfig<S>::output_max, "Upper output limit [u]")
-        .field("anti_windup", &PidConfig<S>::anti_windup, "AntiWindup scheme")
-        .field("kb", &PidConfig<S>::kb, "Back-calculation gain [1/s]");
+    b.fields();
     def_validation(b.finish(), [](const PidConfig<S>& c) { return c.validate(); });
   }
   StructBinder<PidOutput<S>>(m, "PidOutput", "Result of Pid.step.")
@@ -184,26 +176,7 @@ void bind_force_control(py::module_& m) {
         m, "ForceControlConfig",
         "Assistance force controller: any combination of friction compensation (b), EM1 "
         "nullspace offset (c) and load-cell feedback (d PID / e DOB). Use preset().");
-    b.field("friction_compensation", &ForceControlConfig<S>::friction_compensation,
-            "b: add tau_f(w2, F_d) from `friction`")
-        .field("friction", &ForceControlConfig<S>::friction,
-               "TanhFriction at EM2's shaft (identify it)")
-        .field("nullspace_offset", &ForceControlConfig<S>::nullspace_offset,
-               "c: EM1 runs at em1_offset_speed (ramped)")
-        .field("em1_offset_speed", &ForceControlConfig<S>::em1_offset_speed,
-               "EM1 speed set-point with the offset on [rad/s]")
-        .field("em1_offset_ramp", &ForceControlConfig<S>::em1_offset_ramp,
-               "Rate limit of the EM1 set-point [rad/s^2]")
-        .field("em1_speed_limit", &ForceControlConfig<S>::em1_speed_limit,
-               "|EM1 set-point| limit [rad/s]")
-        .field("feedback", &ForceControlConfig<S>::feedback, "ForceFeedback kind")
-        .field("pid", &ForceControlConfig<S>::pid, "d: PidConfig in strap-force units [N/N]")
-        .field("dob_cutoff", &ForceControlConfig<S>::dob_cutoff, "e: Q-filter cut-off [Hz]")
-        .field("em2_torque_limit", &ForceControlConfig<S>::em2_torque_limit, "|tau2| limit [N m]")
-        .field("max_feedback_force", &ForceControlConfig<S>::max_feedback_force,
-               "|PID correction| and |d_hat| limit [N]")
-        .field("max_force_age", &ForceControlConfig<S>::max_force_age,
-               "Older load-cell samples are ignored [s]");
+    b.fields();
     auto& cls = b.finish();
     cls.def_static("preset", &ForceControlConfig<S>::preset, py::arg("algorithm"),
                    py::arg("params"), "The configuration of a paper controller for `params`.");
@@ -241,10 +214,7 @@ void bind_force_control(py::module_& m) {
 void bind_brake(py::module_& m) {
   {
     StructBinder<ServoParams<S>> b(m, "ServoParams", "Hobby servo (DS3235SG class) mapping.");
-    b.field("pulse_min_us", &ServoParams<S>::pulse_min_us, "Pulse width at angle 0 [us]")
-        .field("pulse_max_us", &ServoParams<S>::pulse_max_us, "Pulse width at angle_range [us]")
-        .field("angle_range", &ServoParams<S>::angle_range, "Mechanical range [rad]")
-        .field("max_speed", &ServoParams<S>::max_speed, "Slew rate assumed [rad/s]");
+    b.fields();
     def_validation(b.finish(), [](const ServoParams<S>& c) { return validate_in(c, "servo"); });
   }
   StructBinder<ServoPulse<S>>(m, "ServoPulse", "Result of BrakeCalibration.pulse_for.")
@@ -260,11 +230,7 @@ void bind_brake(py::module_& m) {
     StructBinder<BrakeCalibration<S>> b(
         m, "BrakeCalibration",
         "Linear servo-angle <-> brake-torque calibration tau_B = k (angle - angle_contact).");
-    b.field("k", &BrakeCalibration<S>::k, "Slope [N m/rad]")
-        .field("angle_open", &BrakeCalibration<S>::angle_open, "Fully open [rad]")
-        .field("angle_contact", &BrakeCalibration<S>::angle_contact, "Pads touch [rad]")
-        .field("angle_max", &BrakeCalibration<S>::angle_max, "Fully closed [rad]")
-        .field("servo", &BrakeCalibration<S>::servo, "ServoParams");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const BrakeCalibration<S>& c) { return c.validate(); });
     cls.def_static("for_brake", &BrakeCalibration<S>::for_brake, py::arg("brake"),
@@ -326,11 +292,7 @@ void bind_brake(py::module_& m) {
 void bind_fall(py::module_& m) {
   {
     StructBinder<FallDetectorConfig<S>> b(m, "FallDetectorConfig", "Fall detection thresholds.");
-    b.field("v_detect", &FallDetectorConfig<S>::v_detect, "Downward speed of a fall [m/s]")
-        .field("hysteresis", &FallDetectorConfig<S>::hysteresis, "Hold band below v_detect [m/s]")
-        .field("min_periods", &FallDetectorConfig<S>::min_periods, "Consecutive periods [-]")
-        .field("debounce_time", &FallDetectorConfig<S>::debounce_time,
-               "Time below -v_detect needed [s]");
+    b.fields();
     def_validation(b.finish(), [](const FallDetectorConfig<S>& c) { return c.validate(); });
   }
   StructBinder<FallDetection<S>>(m, "FallDetection", "A detected fall.")
@@ -364,8 +326,7 @@ void bind_fall(py::module_& m) {
 
   {
     StructBinder<BrakeLawConfig<S>> b(m, "BrakeLawConfig", "Brake-force law settings.");
-    b.field("a_d", &BrakeLawConfig<S>::a_d, "Desired deceleration [m/s^2]")
-        .field("max_force", &BrakeLawConfig<S>::max_force, "Apply brake.max_torque instead");
+    b.fields();
     def_validation(b.finish(), [](const BrakeLawConfig<S>& c) { return validate_in(c, "law"); });
   }
   StructBinder<BrakeLawOutput<S>>(m, "BrakeLawOutput", "Result of BrakeLaw.torque.")
@@ -417,40 +378,14 @@ void bind_fall(py::module_& m) {
     StructBinder<PredictiveFallDetectorConfig<S>> b(m, "PredictiveFallDetectorConfig",
                                                     "The predictive fall detector's rules.");
     using C = PredictiveFallDetectorConfig<S>;
-    b.field("speed_rule", &C::speed_rule, "Enable the paper's speed rule")
-        .field("v_detect", &C::v_detect, "Speed rule threshold [m/s]")
-        .field("predictive_rule", &C::predictive_rule, "Enable the predictive rule")
-        .field("v_low", &C::v_low, "Predictive rule: speed at least [m/s]")
-        .field("latency", &C::latency, "Brake latency looked ahead [s]")
-        .field("v_predicted", &C::v_predicted, "Predicted speed at least [m/s]")
-        .field("force_rule", &C::force_rule, "Enable the strap-force rule")
-        .field("force_fraction", &C::force_fraction, "Strap force fraction of the weight [-]")
-        .field("force_rate", &C::force_rate, "Rising at least (weights per second) [1/s]")
-        .field("force_accel", &C::force_accel, "Accelerating down at least [m/s^2]")
-        .field("force_speed", &C::force_speed, "Moving down at least [m/s]")
-        .field("force_max_age", &C::force_max_age, "Oldest load-cell sample used [s]")
-        .field("force_window", &C::force_window, "Signature lasts [s]")
-        .field("hysteresis", &C::hysteresis, "Hold band [m/s]")
-        .field("min_periods", &C::min_periods, "Consecutive periods [-]")
-        .field("debounce_time", &C::debounce_time, "Counted time [s]")
-        .field("accel_cutoff", &C::accel_cutoff, "Acceleration low-pass cutoff [Hz]")
-        .field("onset_accel", &C::onset_accel, "Acceleration marking the onset [m/s^2]")
-        .field("g", &C::g, "Gravity (must equal the actuator's) [m/s^2]");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const C& c) { return c.validate(); });
   }
   {
     StructBinder<ArrestPlannerTuning<S>> b(m, "ArrestPlannerTuning",
                                            "What a person tunes in the arrest planner.");
-    using C = ArrestPlannerTuning<S>;
-    b.field("mass_margin", &C::mass_margin, "Plan for m (1 + margin) [-]")
-        .field("budget", &C::budget, "Height budget from the onset [m]")
-        .field("distance_margin", &C::distance_margin, "Kept out of the budget [m]")
-        .field("a_min", &C::a_min, "Gentlest planned deceleration [m/s^2]")
-        .field("a_preferred", &C::a_preferred, "Comfortable deceleration [m/s^2]")
-        .field("a_tolerable", &C::a_tolerable, "Tolerable deceleration [m/s^2]")
-        .field("a_absolute", &C::a_absolute, "Never more than [m/s^2]")
-        .field("iterations", &C::iterations, "Bisection iterations [-]");
+    b.fields();
     b.finish();
   }
   py::enum_<FallPhase>(m, "FallPhase", "Phase of the fall arrest.")
@@ -460,21 +395,7 @@ void bind_fall(py::module_& m) {
       .value("STOPPED", FallPhase::kStopped, "At rest, held by EM1 and the brake");
   {
     StructBinder<FallArrestConfig<S>> b(m, "FallArrestConfig", "Fall arrest sequence settings.");
-    b.field("method", &FallArrestConfig<S>::method, "ArrestLaw: PAPER or PLANNER")
-        .field("law", &FallArrestConfig<S>::law, "BrakeLawConfig")
-        .field("k", &FallArrestConfig<S>::k, "EM2 speed-loop gain [N m s/m]")
-        .field("em1_speed_fraction", &FallArrestConfig<S>::em1_speed_fraction,
-               "EM1 downward speed, fraction of its no-load speed [-]")
-        .field("em1_accel_fraction", &FallArrestConfig<S>::em1_accel_fraction,
-               "Share of EM1's peak torque for its own acceleration [-]")
-        .field("w2_stop", &FallArrestConfig<S>::w2_stop, "|w2| counted as stopped [rad/s]")
-        .field("stop_time", &FallArrestConfig<S>::stop_time, "... for this long [s]")
-        .field("v_rest", &FallArrestConfig<S>::v_rest, "|v0| counted as at rest [m/s]")
-        .field("rest_time", &FallArrestConfig<S>::rest_time, "... for this long [s]")
-        .field("max_braking_time", &FallArrestConfig<S>::max_braking_time,
-               "Brake closes fully after this long [s]")
-        .field("em2_feedforward", &FallArrestConfig<S>::em2_feedforward,
-               "EM2 supplies the brake's missing share while the servo closes");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const FallArrestConfig<S>& c) { return c.validate(); });
   }
@@ -531,12 +452,7 @@ void bind_fall(py::module_& m) {
 void bind_weighing(py::module_& m) {
   {
     StructBinder<WeighingConfig<S>> b(m, "WeighingConfig", "Patient weighing in Transfer.");
-    b.field("still_speed", &WeighingConfig<S>::still_speed, "|v0| counted as still [m/s]")
-        .field("settle_time", &WeighingConfig<S>::settle_time, "Stillness before averaging [s]")
-        .field("min_samples", &WeighingConfig<S>::min_samples, "Samples for a valid estimate")
-        .field("max_sd", &WeighingConfig<S>::max_sd, "Largest sample standard deviation [N]")
-        .field("tare_mass", &WeighingConfig<S>::tare_mass, "Harness below the load cell [kg]")
-        .field("g", &WeighingConfig<S>::g, "Gravitational acceleration [m/s^2]");
+    b.fields();
     def_validation(b.finish(), [](const WeighingConfig<S>& c) { return c.validate(); });
   }
   StructBinder<WeighingResult<S>>(m, "WeighingResult", "Result of Weighing.step.")
@@ -649,9 +565,7 @@ void bind_fsm(py::module_& m) {
       .def("__str__", &format_text<Refusal>);
   {
     StructBinder<FsmConfig<S>> b(m, "FsmConfig", "What a person tunes in the FSM's guards.");
-    b.field("max_switch_speed", &FsmConfig<S>::max_switch_speed, "|v0| for Assistance [m/s]")
-        .field("mass_min", &FsmConfig<S>::mass_min, "Lightest patient [kg]")
-        .field("mass_max", &FsmConfig<S>::mass_max, "Heaviest patient [kg] (capped by HF)");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const FsmConfig<S>& c) { return c.validate(); });
   }
@@ -744,18 +658,7 @@ void bind_safety(py::module_& m) {
       .def("__str__", &format_text<SafetyFault>);
   {
     StructBinder<SafetyConfig<S>> b(m, "SafetyConfig", "Measurement checks.");
-    b.field("speed_factor", &SafetyConfig<S>::speed_factor, "|w| allowed / no-load speed [-]")
-        .field("force_margin", &SafetyConfig<S>::force_margin, "Load cell down to -margin [N]")
-        .field("force_max_factor", &SafetyConfig<S>::force_max_factor,
-               "Load cell maximum, times the HF peak force [-]")
-        .field("dt_min", &SafetyConfig<S>::dt_min, "Shortest period [s]")
-        .field("dt_max", &SafetyConfig<S>::dt_max, "Longest period [s]")
-        .field("encoder_stale_periods", &SafetyConfig<S>::encoder_stale_periods,
-               "Repeated encoder stamps allowed [-]")
-        .field("load_cell_max_age", &SafetyConfig<S>::load_cell_max_age, "Oldest sample [s]")
-        .field("clock_tolerance", &SafetyConfig<S>::clock_tolerance, "Stamp ahead of time [s]")
-        .field("max_time_jump", &SafetyConfig<S>::max_time_jump,
-               "Largest advance of `time` per period [s]");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const SafetyConfig<S>& c) { return c.validate(); });
   }
@@ -829,27 +732,7 @@ void bind_lift(py::module_& m) {
   {
     StructBinder<LiftConfig<S>> b(m, "LiftConfig",
                                   "Everything the lift controller needs; use prototype().");
-    b.field("actuator", &LiftConfig<S>::actuator, "ActuatorParams")
-        .field("algorithm", &LiftConfig<S>::algorithm, "ForceAlgorithm of the preset (reported)")
-        .field("force", &LiftConfig<S>::force, "ForceControlConfig")
-        .field("brake", &LiftConfig<S>::brake, "BrakeCalibration")
-        .field("detector_kind", &LiftConfig<S>::detector_kind, "FallDetectorKind in use")
-        .field("detector", &LiftConfig<S>::detector, "FallDetectorConfig (paper)")
-        .field("predictive", &LiftConfig<S>::predictive, "PredictiveFallDetectorConfig")
-        .field("planner", &LiftConfig<S>::planner, "ArrestPlannerTuning (ArrestLaw.PLANNER)")
-        .field("arrest", &LiftConfig<S>::arrest, "FallArrestConfig")
-        .field("weighing", &LiftConfig<S>::weighing, "WeighingConfig")
-        .field("safety", &LiftConfig<S>::safety, "SafetyConfig")
-        .field("fsm", &LiftConfig<S>::fsm, "FsmConfig")
-        .field("transfer_speed", &LiftConfig<S>::transfer_speed, "At jog = 1 [m/s]")
-        .field("recovery_speed", &LiftConfig<S>::recovery_speed, "FallRecovery limit [m/s]")
-        .field("recovery_gain", &LiftConfig<S>::recovery_gain, "Position loop gain [1/s]")
-        .field("recovery_tolerance", &LiftConfig<S>::recovery_tolerance, "Arrived within [m]")
-        .field("recovery_settle", &LiftConfig<S>::recovery_settle, "Still for this long [s]")
-        .field("unloading_force", &LiftConfig<S>::unloading_force, "After reset [N]")
-        .field("unloading_rate", &LiftConfig<S>::unloading_rate, "Set-point rate limit [N/s]")
-        .field("brake_settle_time", &LiftConfig<S>::brake_settle_time, "Brake settle wait [s]")
-        .field("em2_release_time", &LiftConfig<S>::em2_release_time, "EM2 torque ramp to 0 [s]");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const LiftConfig<S>& c) { return c.validate(); });
     cls.def_static("prototype", &LiftConfig<S>::prototype,

@@ -15,16 +15,7 @@ void bind_core(py::module_& m) {
   StructBinder<MotorParams<S>>(m, "MotorParams",
                                "One motor line: motor, driver limits and motor gearbox.\n\n"
                                "Torques and speeds at the motor shaft, SI units.")
-      .field("inertia", &MotorParams<S>::inertia, "Everything turning at motor speed [kg m^2]")
-      .field("damping", &MotorParams<S>::damping, "Viscous friction at the shaft [N m s/rad]")
-      .field("torque_constant", &MotorParams<S>::torque_constant, "kt [N m/A]")
-      .field("resistance", &MotorParams<S>::resistance, "Terminal resistance [ohm]")
-      .field("supply_voltage", &MotorParams<S>::supply_voltage, "Voltage at the motor [V]")
-      .field("continuous_torque", &MotorParams<S>::continuous_torque, "Continuous torque [N m]")
-      .field("peak_torque", &MotorParams<S>::peak_torque, "Peak torque [N m]")
-      .field("gearbox_ratio", &MotorParams<S>::gearbox_ratio, "Motor gearbox reduction [-]")
-      .field("gearbox_torque_limit", &MotorParams<S>::gearbox_torque_limit,
-             "Gearbox output torque rating, 0 = none [N m]")
+      .fields()
       .finish()
       .def("no_load_speed", &MotorParams<S>::no_load_speed, "Speed at zero torque, V/kt [rad/s]")
       .def("max_speed_at", &MotorParams<S>::max_speed_at, py::arg("torque"),
@@ -32,27 +23,13 @@ void bind_core(py::module_& m) {
       .def("usable_peak_torque", &MotorParams<S>::usable_peak_torque,
            "Peak torque allowed by driver and gearbox [N m]");
 
-  StructBinder<BrakeParams<S>>(m, "BrakeParams", "Disk brake on the EM2 line.")
-      .field("max_torque", &BrakeParams<S>::max_torque, "Kinetic torque, fully closed [N m]")
-      .field("static_ratio", &BrakeParams<S>::static_ratio, "Static / kinetic capacity [-]")
-      .field("normally_closed", &BrakeParams<S>::normally_closed,
-             "True: spring-applied (closes without power); False: the prototype's servo brake")
-      .finish();
+  StructBinder<BrakeParams<S>>(m, "BrakeParams", "Disk brake on the EM2 line.").fields().finish();
 
   StructBinder<ActuatorParams<S>>(
       m, "ActuatorParams",
       "Parameters of a dual-motor actuator (paper section III), SI units.\n\n"
       "Use `prototype_params()` for the paper's prototype; `validate()` lists every problem.")
-      .field("R1", &ActuatorParams<S>::R1, "Total ratio EM1 -> drum [-]")
-      .field("R2", &ActuatorParams<S>::R2, "Total ratio EM2 -> drum [-]")
-      .field("r", &ActuatorParams<S>::r, "Drum radius [m]")
-      .field("output_mass", &ActuatorParams<S>::output_mass,
-             "Drum and strap reflected to the strap, without the patient [kg]")
-      .field("b0", &ActuatorParams<S>::b0, "Output viscous friction [N s/m]")
-      .field("em1", &ActuatorParams<S>::em1, "Highly geared motor (HF line)")
-      .field("em2", &ActuatorParams<S>::em2, "Lightly geared motor (HS line)")
-      .field("brake", &ActuatorParams<S>::brake, "Disk brake on the EM2 line")
-      .field("g", &ActuatorParams<S>::g, "Gravitational acceleration [m/s^2]")
+      .fields()
       .finish()
       .def(
           "validate",

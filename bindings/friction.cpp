@@ -41,10 +41,7 @@ void bind_friction(py::module_& m) {
         m, "TanhFriction",
         "The paper's friction model tau_f = (b|w| + c + d|F|) tanh(w/w_s) (paper eq. friction).\n\n"
         "Odd in w, zero at w = 0, dissipative for b, c, d >= 0. The compensator's model.");
-    b.field("b", &TanhFriction<S>::b, "Viscous coefficient [N m s/rad]")
-        .field("c", &TanhFriction<S>::c, "Dry friction offset [N m]")
-        .field("d", &TanhFriction<S>::d, "Dry friction per newton of load [N m/N]")
-        .field("w_s", &TanhFriction<S>::w_s, "Speed scale of the tanh [rad/s] (paper: 1)");
+    b.fields();
     auto& cls = b.finish();
     def_static_model(cls, "tanh_friction");
   }
@@ -76,14 +73,7 @@ void bind_friction(py::module_& m) {
   {
     StructBinder<LuGreConfig<S>> b(m, "LuGreConfig",
                                    "Parameters of the dynamic LuGre friction model (see LuGre).");
-    b.field("Fc", &LuGreConfig<S>::Fc, "Coulomb torque at zero load [N m], > 0")
-        .field("Fs", &LuGreConfig<S>::Fs, "Static torque at zero load [N m], >= Fc")
-        .field("ws", &LuGreConfig<S>::ws, "Stribeck speed [rad/s]")
-        .field("delta", &LuGreConfig<S>::delta, "Stribeck exponent [-]")
-        .field("sigma0", &LuGreConfig<S>::sigma0, "Bristle stiffness [N m/rad]")
-        .field("sigma1", &LuGreConfig<S>::sigma1, "Bristle damping [N m s/rad]")
-        .field("b", &LuGreConfig<S>::b, "Viscous coefficient [N m s/rad]")
-        .field("mu_load", &LuGreConfig<S>::mu_load, "Dry torque per newton of load [N m/N]");
+    b.fields();
     auto& cls = b.finish();
     cls.def("stribeck", &LuGreConfig<S>::stribeck,
             "The static curve (Stribeck) the model settles to at constant speed.");

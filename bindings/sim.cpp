@@ -11,6 +11,7 @@
 #include "common.hpp"
 #include "dualmotor_sim/experiments.hpp"
 #include "dualmotor_sim/identification.hpp"
+#include "dualmotor_sim/robot_io.hpp"
 #include "dualmotor_sim/scenario_io.hpp"
 
 namespace dualmotor::py_bindings {
@@ -165,38 +166,18 @@ void bind_config(py::module_& m) {
       });
 
   StructBinder<StrapConfig> strap(m, "StrapConfig", "Strap spring-damper.");
-  strap.field("stiffness", &StrapConfig::stiffness, "k [N/m]")
-      .field("damping", &StrapConfig::damping, "c [N s/m]");
+  strap.fields();
   def_validation(strap.finish(), [](const StrapConfig& c) {
     Validation v;
     c.validate(v, "strap");
     return v;
   });
   StructBinder<LineFrictionConfig>(m, "LineFrictionConfig", "True friction of a motor line.")
-      .field("enabled", &LineFrictionConfig::enabled, "False: frictionless line")
-      .field("lugre", &LineFrictionConfig::lugre, "LuGreConfig at the motor shaft")
-      .field("elastic_fraction", &LineFrictionConfig::elastic_fraction,
-             "Elasto-plastic breakaway deflection / Coulomb deflection [-], 0 = classic LuGre")
-      .field("mu_load_static", &LineFrictionConfig::mu_load_static,
-             "Static dry torque per newton of load [N m/N], 0 = mu_load")
-      .field("elastic_damping", &LineFrictionConfig::elastic_damping,
-             "Damping of the pre-sliding deflection [N m s/rad]")
+      .fields()
       .finish();
   StructBinder<BrakeServoConfig>(m, "BrakeServoConfig",
                                  "True brake: servo (rate limit, delay) and caliper torque map.")
-      .field("max_torque", &BrakeServoConfig::max_torque, "Kinetic torque at full_angle [N m]")
-      .field("static_ratio", &BrakeServoConfig::static_ratio, "Static / kinetic [-]")
-      .field("contact_angle", &BrakeServoConfig::contact_angle, "Pads touch [rad]")
-      .field("full_angle", &BrakeServoConfig::full_angle, "max_torque reached [rad]")
-      .field("preload_fraction", &BrakeServoConfig::preload_fraction, "Preload torque share [-]")
-      .field("preload_span", &BrakeServoConfig::preload_span, "Travel to the preload [-]")
-      .field("progressive", &BrakeServoConfig::progressive, "Progressive stiffness [-]")
-      .field("angle_min", &BrakeServoConfig::angle_min, "Servo travel, lower end [rad]")
-      .field("angle_max", &BrakeServoConfig::angle_max, "Servo travel, upper end [rad]")
-      .field("rate_limit", &BrakeServoConfig::rate_limit, "Servo slew rate [rad/s]")
-      .field("delay", &BrakeServoConfig::delay, "Command -> motion delay [s]")
-      .field("normally_closed", &BrakeServoConfig::normally_closed, "Closes without power")
-      .field("initial_angle", &BrakeServoConfig::initial_angle, "Angle at t = 0 [rad]")
+      .fields()
       .finish()
       .def(
           "torque_at",
@@ -204,64 +185,24 @@ void bind_config(py::module_& m) {
             return py::vectorize([&c](S x) { return c.torque_at(x); })(a);
           },
           py::arg("angle"), "Kinetic torque [N m] at servo angle(s) [rad] (vectorised).");
-  StructBinder<TorqueLoopConfig>(m, "TorqueLoopConfig", "Driver current loop.")
-      .field("bandwidth", &TorqueLoopConfig::bandwidth, "Closed-loop bandwidth [rad/s]")
-      .field("torque_gain", &TorqueLoopConfig::torque_gain, "True / commanded torque [-]")
-      .finish();
-  StructBinder<Em1DriverConfig>(m, "Em1DriverConfig", "ESCON-class EM1 driver.")
-      .field("torque_loop", &Em1DriverConfig::torque_loop, "TorqueLoopConfig")
-      .field("rate", &Em1DriverConfig::rate, "Velocity-loop rate [Hz]")
-      .field("kp", &Em1DriverConfig::kp, "Proportional gain [N m s/rad]")
-      .field("ki", &Em1DriverConfig::ki, "Integral gain [N m/rad]")
-      .field("max_speed", &Em1DriverConfig::max_speed, "Set-point clamp [rad/s]")
-      .finish();
+  StructBinder<TorqueLoopConfig>(m, "TorqueLoopConfig", "Driver current loop.").fields().finish();
+  StructBinder<Em1DriverConfig>(m, "Em1DriverConfig", "ESCON-class EM1 driver.").fields().finish();
   StructBinder<PatientConfig>(m, "PatientConfig", "The simulated body on the strap.")
-      .field("mass", &PatientConfig::mass, "Body mass [kg]")
-      .field("initial_mode", &PatientConfig::initial_mode, "PatientMode at t = 0")
-      .field("initial_height", &PatientConfig::initial_height, "y at t = 0 (free mode) [m]")
-      .field("fall_time", &PatientConfig::fall_time, "Legs give way at [s] (inf: never)")
-      .field("residual_support", &PatientConfig::residual_support, "Leg force / weight [-]")
-      .field("residual_time_constant", &PatientConfig::residual_time_constant, "Its decay [s]")
-      .field("contact_enabled", &PatientConfig::contact_enabled, "Floor/chair contact")
-      .field("contact_height", &PatientConfig::contact_height, "Contact starts at [m]")
-      .field("contact_stiffness", &PatientConfig::contact_stiffness, "[N/m]")
-      .field("contact_damping", &PatientConfig::contact_damping, "[N s/m]")
-      .field("g", &PatientConfig::g, "Gravitational acceleration [m/s^2]")
+      .fields()
       .finish();
   StructBinder<PlantConfig> plant(m, "PlantConfig", "The simulated mechanics.");
-  plant.field("actuator", &PlantConfig::actuator, "True ActuatorParams")
-      .field("friction1", &PlantConfig::friction1, "EM1-line LineFrictionConfig")
-      .field("friction2", &PlantConfig::friction2, "EM2-line LineFrictionConfig")
-      .field("strap", &PlantConfig::strap, "StrapConfig")
-      .field("brake", &PlantConfig::brake, "BrakeServoConfig")
-      .field("em1_driver", &PlantConfig::em1_driver, "Em1DriverConfig")
-      .field("em2_driver", &PlantConfig::em2_driver, "TorqueLoopConfig of EM2")
-      .field("patient", &PlantConfig::patient, "PatientConfig")
+  plant.fields()
       .field("trajectory", &PlantConfig::trajectory, "Trajectory (imposed mode)")
-      .field("initial_tension", &PlantConfig::initial_tension, "[N]; < 0: the weight")
-      .field("dt", &PlantConfig::dt, "Physics step [s]");
+      .fields();
   def_validation(plant.finish(), [](const PlantConfig& c) { return c.validate(); });
   StructBinder<EncoderConfig> enc(m, "EncoderConfig", "Simulated encoder.");
-  enc.field("counts_per_rev", &EncoderConfig::counts_per_rev, "Counts per revolution [-]")
-      .field("sample_rate", &EncoderConfig::sample_rate, "[Hz]")
-      .field("delay", &EncoderConfig::delay, "Transport delay [s]")
-      .field("speed_cutoff", &EncoderConfig::speed_cutoff, "Speed low-pass [Hz], 0 = raw");
+  enc.fields();
   enc.finish();
   StructBinder<LoadCellConfig> cell(m, "LoadCellConfig", "Simulated HX711-class load cell.");
-  cell.field("sample_rate", &LoadCellConfig::sample_rate, "Conversions per second [Hz]")
-      .field("noise_sd", &LoadCellConfig::noise_sd, "White noise sd [N]")
-      .field("resolution", &LoadCellConfig::resolution, "Quantisation [N]")
-      .field("delay", &LoadCellConfig::delay, "Transport delay [s]")
-      .field("offset", &LoadCellConfig::offset, "Zero offset [N]")
-      .field("gain_error", &LoadCellConfig::gain_error, "Relative scale error [-]")
-      .field("range", &LoadCellConfig::range, "Saturation +-range [N]");
+  cell.fields();
   cell.finish();
   StructBinder<SimConfig> simc(m, "SimConfig", "Plant + sensors + noise seed.");
-  simc.field("plant", &SimConfig::plant, "PlantConfig")
-      .field("encoder1", &SimConfig::encoder1, "EncoderConfig of EM1")
-      .field("encoder2", &SimConfig::encoder2, "EncoderConfig of EM2")
-      .field("load_cell", &SimConfig::load_cell, "LoadCellConfig")
-      .field("seed", &SimConfig::seed, "Noise seed (same seed: bit-identical run)");
+  simc.fields();
   def_validation(simc.finish(), [](const SimConfig& c) { return c.validate(); });
 
   m.def("prototype_plant_config", &prototype_plant_config,
@@ -951,8 +892,64 @@ void bind_experiments(py::module_& m) {
 
 }  // namespace
 
+namespace {
+
+void bind_robot(py::module_& m) {
+  py::class_<Robot>(m, "Robot",
+                    "A robot description (robots/*.json, docs/robots.md): what its controller is "
+                    "told (lift: LiftConfig) and what the simulated plant really is (sim: "
+                    "SimConfig). Load one with load_robot(path).")
+      .def(py::init<>(), "The paper's prototype.")
+      .def_readwrite("name", &Robot::name, "Short identifier")
+      .def_readwrite("notes", &Robot::notes, "Free text: sources and assumptions")
+      .def_readwrite("lift", &Robot::lift, "LiftConfig: the controller's view")
+      .def_readwrite("sim", &Robot::sim, "SimConfig: the simulated plant's true mechanics")
+      .def("to_json", &robot_to_json,
+           "The robot file's JSON text (every field; load_robot/from_json read it back "
+           "bit-identical).")
+      .def_static(
+          "from_json",
+          [](const std::string& text, const std::string& origin) {
+            RobotLoad l = parse_robot(text, origin);
+            if (!l.ok) throw py::value_error(l.error);
+            return l.robot;
+          },
+          py::arg("text"), py::arg("origin") = "<string>",
+          "Parses robot JSON text (ValueError naming the JSON path and the valid range).")
+      .def(
+          "save",
+          [](const Robot& r, const std::string& path) {
+            std::string err;
+            if (!save_robot_file(r, path, err)) throw py::value_error(err);
+          },
+          py::arg("path"), "Writes the robot file.")
+      .def(
+          "__eq__",
+          [](const Robot& a, const py::object& b) {
+            return py::isinstance<Robot>(b) && same_robot(a, b.cast<const Robot&>());
+          },
+          "Every field identical (doubles bit for bit).")
+      .def("__repr__", [](const Robot& r) { return "Robot(name=" + repr_of(r.name) + ")"; });
+  m.def(
+      "load_robot",
+      [](const std::string& path) {
+        RobotLoad l = load_robot_file(path);
+        if (!l.ok) throw py::value_error(l.error);
+        return l.robot;
+      },
+      py::arg("path"),
+      "Loads a robot description file (JSON). ValueError naming the JSON path and the valid "
+      "range on unknown or duplicate keys, wrong types, out-of-range numbers or an invalid "
+      "configuration.");
+  m.def("prototype_robot", &prototype_robot,
+        "The paper's prototype: LiftConfig.prototype() and prototype_sim_config().");
+}
+
+}  // namespace
+
 void bind_sim(py::module_& m) {
   bind_config(m);
+  bind_robot(m);
   bind_actuator_sim(m);
   bind_scenarios(m);
   bind_runner(m);

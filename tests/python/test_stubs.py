@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The shipped type stubs declare every public name of the extension (and of the package)."""
+"""The type stubs generated at build time parse and declare every public name of the extension."""
 import ast
 import inspect
 from pathlib import Path
@@ -7,7 +7,7 @@ from pathlib import Path
 import dualmotor
 from dualmotor import _dualmotor
 
-STUB = Path(dualmotor.__file__).with_name("_dualmotor.pyi")
+STUB = Path(_dualmotor.__file__).with_name("_dualmotor.pyi")
 
 
 def _stub_names():
@@ -29,34 +29,28 @@ def _stub_names():
     return top, members
 
 
-def test_stub_is_shipped_with_the_marker():
-    assert STUB.is_file(), STUB
+def test_stub_is_generated_next_to_the_extension_with_the_marker():
+    assert STUB.is_file(), f"{STUB} missing: the build generates it (bindings/CMakeLists.txt)"
     assert STUB.with_name("py.typed").is_file()
+    assert not (Path(__file__).resolve().parents[2] / "bindings" / "python" / "dualmotor"
+                / "_dualmotor.pyi").exists(), "the stub is generated, not committed"
 
 
 def test_every_public_name_is_in_the_stub():
     top, members = _stub_names()
     public = [n for n in dir(_dualmotor) if not n.startswith("_")]
     missing = [n for n in public if n not in top]
-    assert not missing, f"not in {STUB.name}: {missing} (run scripts/gen_stubs.py)"
+    assert not missing, f"not in {STUB.name}: {missing}"
     for name, cls in inspect.getmembers(_dualmotor, inspect.isclass):
         attrs = [a for a in cls.__dict__ if not a.startswith("_")]
         lost = [a for a in attrs if a not in members.get(name, set())]
         assert not lost, f"{name}: {lost} not in the stub"
+    assert "load_robot" in top and "Robot" in top
 
 
 def test_package_reexports_the_extension():
     for n in dir(_dualmotor):
         if not n.startswith("_"):
             assert getattr(dualmotor, n) is getattr(_dualmotor, n)
-    assert dualmotor.__version__ == (Path(__file__).resolve().parents[2] / "VERSION").read_text().strip()
-
-
-def test_stub_is_up_to_date_with_the_built_module():
-    import importlib.util
-
-    script = Path(__file__).resolve().parents[2] / "scripts" / "gen_stubs.py"
-    spec = importlib.util.spec_from_file_location("gen_stubs", script)
-    gen = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(gen)
-    assert gen.generate(_dualmotor) == STUB.read_text(), "run scripts/gen_stubs.py"
+    version = (Path(__file__).resolve().parents[2] / "VERSION").read_text().strip()
+    assert dualmotor.__version__ == version

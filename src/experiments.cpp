@@ -263,7 +263,10 @@ TrialResult run_trial(const Scenario& s, const Identification& id, const TrialOp
 }
 
 Identification robot_identification(const Robot& robot) {
-  if (same_robot(robot, prototype_robot())) return prototype_identification();
+  Robot proto = prototype_robot();
+  proto.name = robot.name;  // the prototype's mechanics under any name: the cached identification
+  proto.notes = robot.notes;
+  if (same_robot(robot, proto)) return prototype_identification();
   Identification r;
   const ActuatorParams<double>& p = robot.lift.actuator;
   FrictionSweepOptions fo;

@@ -7,7 +7,9 @@
 #include <type_traits>
 
 #include "dualmotor/core/fields.hpp"
+#include "dualmotor_sim/experiments.hpp"
 #include "dualmotor_sim/robot_io.hpp"
+#include "dualmotor_sim/scenario_io.hpp"
 
 using namespace dualmotor;
 using namespace dualmotor::sim;
@@ -182,4 +184,27 @@ TEST_CASE("a minimal robot file: missing lift fields follow the actuator", "[rob
   std::string diff;
   CHECK(same_robot(l.robot, expected, &diff));
   INFO(diff);
+}
+
+TEST_CASE("the prototype file runs exactly the built-in prototype", "[robot]") {
+  const RobotLoad l = load_robot_file(repo_file("robots/prototype.json"));
+  REQUIRE(l.ok);
+  const Identification id = robot_identification(l.robot);
+  const Identification& ref = prototype_identification();
+  CHECK(id.friction.fit.params.b == ref.friction.fit.params.b);
+  CHECK(id.friction.fit.params.c == ref.friction.fit.params.c);
+  CHECK(id.friction.fit.params.d == ref.friction.fit.params.d);
+  CHECK(id.brake.calibration.k == ref.brake.calibration.k);
+  const ScenarioLoad s = builtin_scenario("complete_trial");
+  REQUIRE(s.ok);
+  for (const AlgorithmName& n : kAlgorithmNames) {
+    Scenario sc = s.scenario;
+    sc.controller.algorithm = n.algorithm;
+    Robot a = l.robot, b = l.robot;
+    a.lift = lift_config_for(sc, ref, &l.robot);
+    b.lift = lift_config_for(sc, ref);
+    std::string diff;
+    INFO(n.name << ": first difference " << diff);
+    CHECK(same_robot(a, b, &diff));
+  }
 }

@@ -275,7 +275,8 @@ class AssistanceMode {
     ForceControlInput<S> fi;
     fi.force_desired = fd;
     fi.force_measured = m.force;
-    fi.force_age = m.force_stamp == kNoStamp ? S(1e6) : to_seconds<S>(m.time - m.force_stamp);
+    fi.force_age =
+        m.force_stamp == kNoStamp ? S(1e6) : to_seconds<S>(tick_diff(m.time, m.force_stamp));
     fi.force_new = in.force_new;
     fi.v0 = in.v0;
     fi.w1 = m.w1;
@@ -307,12 +308,12 @@ class AssistanceMode {
       di.strap_force = m.force;
       di.strap_force_new = in.force_new;
       di.strap_force_age =
-          m.force_stamp == kNoStamp ? S(1e6) : to_seconds<S>(m.time - m.force_stamp);
+          m.force_stamp == kNoStamp ? S(1e6) : to_seconds<S>(tick_diff(m.time, m.force_stamp));
       const FallDetectionResult<S>& r = pred_.step(di, in.h);
       if (!r.detected) return false;
       det_rec_.paper.detected = true;
       det_rec_.paper.time = m.time;
-      det_rec_.paper.crossing_time = m.time - to_ticks(r.onset_age);
+      det_rec_.paper.crossing_time = tick_diff(m.time, to_ticks(r.onset_age));
       det_rec_.paper.speed = r.speed;
       det_rec_.paper.height = r.height;
       det_rec_.rule = r.rule;

@@ -302,7 +302,7 @@ class SafetyMonitor {
     // by more than max_time_jump) faults in the period it happens and healthy periods
     // afterwards let a reset through (no permanent fault after one wild timestamp). All time
     // arithmetic is on integer ticks; only differences reach the scalar type.
-    const Tick step = m.time - last_time_;
+    const Tick step = tick_diff(m.time, last_time_);
     const bool time_back = have_time_ && step < 0;
     const bool time_jump = have_time_ && step > max_jump_;
     last_time_ = m.time;
@@ -326,12 +326,13 @@ class SafetyMonitor {
     if (dt > cfg_.dt_max) return make(FaultCause::kDtOutOfRange, F::kDt, dt, cfg_.dt_max);
     if (time_back) return make_ticks(FaultCause::kClock, F::kTime, step, 0);
     if (time_jump) return make_ticks(FaultCause::kClock, F::kTime, step, max_jump_);
-    if (m.encoder_stamp == kNoStamp || m.encoder_stamp - m.time > tolerance_) {
+    if (m.encoder_stamp == kNoStamp || tick_diff(m.encoder_stamp, m.time) > tolerance_) {
       return make_ticks(FaultCause::kClock, F::kEncoderStamp, stamp_offset(m.encoder_stamp, m.time),
                         tolerance_);
     }
-    if (m.force_stamp != kNoStamp && m.force_stamp - m.time > tolerance_) {
-      return make_ticks(FaultCause::kClock, F::kForceStamp, m.force_stamp - m.time, tolerance_);
+    if (m.force_stamp != kNoStamp && tick_diff(m.force_stamp, m.time) > tolerance_) {
+      return make_ticks(FaultCause::kClock, F::kForceStamp, tick_diff(m.force_stamp, m.time),
+                        tolerance_);
     }
     if (std::abs(m.w1) > w1_max_) return make(FaultCause::kEm1Overspeed, F::kW1, m.w1, w1_max_);
     if (std::abs(m.w2) > w2_max_) return make(FaultCause::kEm2Overspeed, F::kW2, m.w2, w2_max_);
@@ -340,8 +341,8 @@ class SafetyMonitor {
     }
     if (m.force > force_max_) return make(FaultCause::kForceHigh, F::kForce, m.force, force_max_);
     if (enc_repeats_ >= cfg_.encoder_stale_periods) {
-      SafetyFault f =
-          make_ticks(FaultCause::kEncoderStale, F::kEncoderStamp, m.time - m.encoder_stamp, 0);
+      SafetyFault f = make_ticks(FaultCause::kEncoderStale, F::kEncoderStamp,
+                                 tick_diff(m.time, m.encoder_stamp), 0);
       f.limit = static_cast<float>(enc_repeats_);
       return f;
     }
@@ -352,7 +353,7 @@ class SafetyMonitor {
       f.value = std::numeric_limits<float>::infinity();
       return f;
     }
-    const Tick age = m.time - m.force_stamp;
+    const Tick age = tick_diff(m.time, m.force_stamp);
     if (age > max_age_) {
       return make_ticks(FaultCause::kLoadCellStale, F::kForceStamp, age, max_age_);
     }
@@ -368,7 +369,7 @@ class SafetyMonitor {
     return s;
   }
   static Tick stamp_offset(Tick stamp, Tick time) noexcept {
-    return stamp == kNoStamp ? -time : stamp - time;
+    return stamp == kNoStamp ? tick_diff(0, time) : tick_diff(stamp, time);
   }
 
   SafetyConfig<S> cfg_;

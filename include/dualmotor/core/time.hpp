@@ -24,6 +24,13 @@ inline constexpr Tick kTicksPerSecond = 1000000;
 /// "No sample yet": the stamp of a sensor that has not published anything.
 inline constexpr Tick kNoStamp = std::numeric_limits<Tick>::min();
 
+/// `a - b` [ticks], wrap-safe: computed modulo 2^64, so that hostile or corrupt stamps (a
+/// missing kNoStamp, values near the ends of the range) never overflow; for any two stamps of a
+/// sane clock it is the exact difference. @rt_safe
+constexpr Tick tick_diff(Tick a, Tick b) noexcept {
+  return static_cast<Tick>(static_cast<std::uint64_t>(a) - static_cast<std::uint64_t>(b));
+}
+
 /// A time difference `d` [ticks] in seconds, in the scalar type `S`. Exact for |d| < 2^24 us
 /// (16.7 s) in float and 2^53 us in double: meant for periods and ages, never for absolute
 /// times. @rt_safe

@@ -19,7 +19,12 @@ foreach(src IN LISTS DUALMOTOR_TEST_SOURCES)
   if(TARGET dualmotor_hw)
     target_link_libraries(${name} PRIVATE dualmotor_hw)
   endif()
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS "unit")
+  # The fault-injection campaign's binaries (test_fault*) also carry the label "fault".
+  set(labels "unit")
+  if(name MATCHES "^test_fault")
+    set(labels "unit;fault")
+  endif()
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS "${labels}")
   # Long randomised runs are tagged [.stress] (hidden from the default run) and get a label.
   file(READ ${src} content)
   string(FIND "${content}" "[.stress]" has_stress)

@@ -158,6 +158,7 @@ class LiftController {
     assistance_.reset();
     arrest_.reset();
     recovery_.reset();
+    assemble_all_ = true;
     status_ = LiftStatus<S>{};
     status_.mode = fsm_.mode();
     status_.controller = cfg_.algorithm;
@@ -222,6 +223,13 @@ class LiftController {
 
   /// This period's status.
   const LiftStatus<S>& status() const noexcept { return status_; }
+  /// status() with every block's part copied afresh from the blocks (the step copies only the
+  /// active block's part; this full assembly is what tests compare it with).
+  LiftStatus<S> assembled_status() const noexcept {
+    LiftStatus<S> st = status_;
+    if (valid_) assemble_parts(st);
+    return st;
+  }
   /// The configuration in use (when config_valid is false: the one given, which is not used).
   const LiftConfig<S>& config() const noexcept { return cfg_; }
   /// What follows from the configuration (meaningful when status().config_valid).
@@ -367,6 +375,7 @@ class LiftController {
     }
     const FsmOutcome o = fsm_.handle(e, gi);
     if (!o.accepted) return o;
+    assemble_all_ = true;  // the event may change any block's state
     switch (e) {
       case Event::kUp:
         transfer_.set_direction(1);
@@ -422,34 +431,38 @@ class LiftController {
     }
   }
 
-  Command<S> run_mode(const ModeInput<S>& in, const OperatorInput<S>& op) noexcept {
-    ModeOutput<S> o;
-    o.command = safe_command(cfg_.brake);
+  // The active mode's block; the output is constructed in place (no copies). Fault: the safe
+  // command (replaced by the output stage's safe command anyway).
+  ModeOutput<S> step_active(const ModeInput<S>& in) noexcept {
     switch (fsm_.mode()) {
-      case Mode::kTransfer: {
-        o = transfer_.step(in);
-        // Weighing: mass in use = max(last operator entry, valid still weighings since reset or
-        // that entry). A patient partly supported by the floor weighs less, never more, and an
-        // over-estimate only brakes harder (the safe side); an under-estimate lengthens a fall.
-        const WeighingResult<S>& w = transfer_.weighing();
-        if (w.valid && is_finite(w.mass) && (!st_.mass_valid || w.mass > st_.mass)) {
-          st_.mass = w.mass;
-          st_.mass_valid = true;
-          st_.source = MassSource::kWeighed;
-        }
-        break;
-      }
+      case Mode::kTransfer:
+        return transfer_.step(in);
       case Mode::kAssistance:
-        o = assistance_.step(in);
-        break;
+        return assistance_.step(in);
       case Mode::kFallArrest:
-        o = arrest_.step(in);
-        break;
+        return arrest_.step(in);
       case Mode::kFallRecovery:
-        o = recovery_.step(in);
-        break;
+        return recovery_.step(in);
       case Mode::kFault:
         break;
+    }
+    ModeOutput<S> o;
+    o.command = safe_command(cfg_.brake);
+    return o;
+  }
+
+  Command<S> run_mode(const ModeInput<S>& in, const OperatorInput<S>& op) noexcept {
+    const ModeOutput<S> o = step_active(in);
+    if (fsm_.mode() == Mode::kTransfer) {
+      // Weighing: mass in use = max(last operator entry, valid still weighings since reset or
+      // that entry). A patient partly supported by the floor weighs less, never more, and an
+      // over-estimate only brakes harder (the safe side); an under-estimate lengthens a fall.
+      const WeighingResult<S>& w = transfer_.weighing();
+      if (w.valid && is_finite(w.mass) && (!st_.mass_valid || w.mass > st_.mass)) {
+        st_.mass = w.mass;
+        st_.mass_valid = true;
+        st_.source = MassSource::kWeighed;
+      }
     }
     status_.saturation |= o.saturation;
     if (o.has_event) {
@@ -506,28 +519,71 @@ class LiftController {
     return c;
   }
 
+  // LiftStatus from the blocks. A block's part changes only in its own step or through
+  // apply()/reset() (which set assemble_all_), so each period copies the common part and the
+  // active block's part; every part is copied when the mode changes (assembled_status() is the
+  // full assembly, which tests compare with this). @rt_safe
   void assemble_status(const Command<S>& c) noexcept {
     LiftStatus<S>& st = status_;
-    st.mode = fsm_.mode();
+    const Mode mode = fsm_.mode();
+    const bool all = assemble_all_ || mode != st.mode;
+    assemble_all_ = false;
+    st.mode = mode;
     st.fault = safety_.fault();
     st.em2_torque = c.em2_torque;
     st.brake_torque_desired = c.brake_torque;
     st.brake_angle_estimate = servo_.angle();
-    st.fall_phase = arrest_.phase();
+    if (all) {
+      assemble_parts(st);
+      return;
+    }
+    switch (mode) {
+      case Mode::kTransfer:
+        assemble_mass(st);
+        st.weighing = transfer_.weighing();
+        st.engaging = transfer_.state().engage.st.active;
+        break;
+      case Mode::kAssistance:
+        assemble_assistance(st);
+        st.engaging = assistance_.state().releasing;
+        break;
+      case Mode::kFallArrest:
+        assemble_arrest(st);
+        break;
+      case Mode::kFallRecovery:
+        st.recovery_target = recovery_.target();
+        break;
+      case Mode::kFault:
+        break;
+    }
+  }
+
+  void assemble_mass(LiftStatus<S>& st) const noexcept {
     st.patient_mass = st_.mass;
     st.mass_valid = st_.mass_valid;
     st.mass_source = st_.source;
-    st.weighing = transfer_.weighing();
-    st.force_target = st_.force_target;
+  }
+  void assemble_assistance(LiftStatus<S>& st) const noexcept {
     st.force_desired = assistance_.force_desired();
     st.em2_friction_torque = assistance_.state().friction_torque;
     st.em2_feedback_force = assistance_.state().feedback_force;
+  }
+  void assemble_arrest(LiftStatus<S>& st) const noexcept {
+    st.fall_phase = arrest_.phase();
     const FallArrestOutput<S>& a = arrest_.last();
     st.v_ref = a.v_ref;
     st.em2_feedforward = a.em2_feedforward;
     st.arrest_status = a.plan.status;
     st.arrest_a_d = a.plan.a_d;
     st.arrest_stop_distance = a.plan.stop_distance_from_onset;
+  }
+  // Every block's part (st.mode must be set).
+  void assemble_parts(LiftStatus<S>& st) const noexcept {
+    assemble_mass(st);
+    st.weighing = transfer_.weighing();
+    st.force_target = st_.force_target;
+    assemble_assistance(st);
+    assemble_arrest(st);
     st.engaging = (st.mode == Mode::kTransfer && transfer_.state().engage.st.active) ||
                   (st.mode == Mode::kAssistance && assistance_.state().releasing);
     st.recovery_target = recovery_.target();
@@ -546,6 +602,7 @@ class LiftController {
   ServoTracker<S> servo_{};
   State st_{};
   LiftStatus<S> status_{};
+  bool assemble_all_ = true;  // the next assemble_status() copies every block's part
 };
 
 }  // namespace dualmotor

@@ -5,6 +5,8 @@
 #            semihosting output and exit status (a test image; CTest runs it in QEMU)
 #   pil      QEMU mps2-an386: the processor-in-the-loop image (ControlLoop + LiftTask +
 #            LiftController over the frame link on UART0; the host side is src/pil)
+#   wdt      QEMU mps2-an386: the CMSDK watchdog resets a hung MCU, which boots into the safe
+#            state (semihosting test image)
 #   stm32f4  STM32F405/407 register-level board layer and control loop (built, not run)
 cmake_minimum_required(VERSION 3.20)
 project(dualmotor_firmware LANGUAGES C CXX ASM)
@@ -58,6 +60,13 @@ if(DUALMOTOR_FW_TEST_IMAGES)
   set_tests_properties(firmware.bench.qemu PROPERTIES TIMEOUT 120 LABELS firmware
                        ENVIRONMENT "QEMU=${DUALMOTOR_FW_QEMU}"
                        FAIL_REGULAR_EXPRESSION "FATAL|bench: FAIL")
+  # Watchdog: a hung MCU is reset and boots into the safe state (case 21 of the fault campaign).
+  dualmotor_fw_image(wdt mps2_an386 mps2_an386.ld
+                     ${FW_ROOT}/apps/wdt/main.cpp ${FW_ROOT}/board/mps2_an386/vectors.cpp)
+  add_test(NAME firmware.wdt.qemu COMMAND ${FW_ROOT}/tools/run-qemu.sh $<TARGET_FILE:wdt>)
+  set_tests_properties(firmware.wdt.qemu PROPERTIES TIMEOUT 120 LABELS firmware
+                       ENVIRONMENT "QEMU=${DUALMOTOR_FW_QEMU}"
+                       PASS_REGULAR_EXPRESSION "wdt: PASS" FAIL_REGULAR_EXPRESSION "FATAL|wdt: FAIL")
   # Processor in the loop: the host program (src/pil, main build) runs it against the simulator.
   dualmotor_fw_image(pil mps2_an386 mps2_an386.ld
                      ${FW_ROOT}/apps/pil/main.cpp ${FW_ROOT}/board/mps2_an386/vectors.cpp

@@ -3,6 +3,7 @@
 #   firmware.symbols           scripts/firmware_check.sh on the images (no double helpers, heap,
 #                              exception runtime or printf)
 #   firmware.bench.qemu        the bench image in QEMU -icount (instructions per step)
+#   firmware.wdt.qemu          the watchdog resets a hung MCU, which boots into the safe state
 #   firmware.pil.<scenario>    processor in the loop: src/pil's dualmotor_pil runs the scenario
 #                              against the pil image in QEMU and compares with the host-only run
 #   firmware.pil.inject.<kind> injected link corruption ends in the safe state on both sides
@@ -34,7 +35,7 @@ if(dualmotor_fw_missing)
   string(REPLACE ";" ", " dualmotor_fw_missing_text "${dualmotor_fw_missing}")
   message(STATUS "firmware tests: SKIPPED (${dualmotor_fw_missing_text} not available; "
                  "`make firmware` installs the toolchain and QEMU)")
-  foreach(t symbols bench.qemu pil.complete_trial pil.fall)
+  foreach(t symbols bench.qemu wdt.qemu pil.complete_trial pil.fall)
     add_test(NAME firmware.${t}
              COMMAND ${CMAKE_COMMAND} -E echo "SKIPPED: ${dualmotor_fw_missing_text} not installed")
     set_tests_properties(firmware.${t} PROPERTIES LABELS firmware SKIP_REGULAR_EXPRESSION "SKIPPED:")
@@ -51,12 +52,14 @@ ExternalProject_Add(dualmotor_firmware_images
   BUILD_ALWAYS ON
   INSTALL_COMMAND ""
   BUILD_BYPRODUCTS ${DUALMOTOR_FW_BUILD_DIR}/pil.elf ${DUALMOTOR_FW_BUILD_DIR}/bench.elf
+                   ${DUALMOTOR_FW_BUILD_DIR}/wdt.elf
                    ${DUALMOTOR_FW_BUILD_DIR}/stm32f4.elf
   USES_TERMINAL_BUILD ON)
 
 add_test(NAME firmware.symbols
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/firmware_check.sh ${DUALMOTOR_FW_BUILD_DIR}/pil.elf
-                 ${DUALMOTOR_FW_BUILD_DIR}/bench.elf ${DUALMOTOR_FW_BUILD_DIR}/stm32f4.elf)
+                 ${DUALMOTOR_FW_BUILD_DIR}/bench.elf ${DUALMOTOR_FW_BUILD_DIR}/stm32f4.elf
+                 ${DUALMOTOR_FW_BUILD_DIR}/wdt.elf)
 # Strict: any double helper, heap, exception runtime or printf symbol fails the test.
 set_tests_properties(firmware.symbols PROPERTIES LABELS firmware TIMEOUT 60)
 
@@ -65,6 +68,13 @@ add_test(NAME firmware.bench.qemu
 set_tests_properties(firmware.bench.qemu PROPERTIES LABELS firmware TIMEOUT 120
                      ENVIRONMENT "QEMU=${DUALMOTOR_QEMU_ARM}"
                      FAIL_REGULAR_EXPRESSION "FATAL|bench: FAIL")
+
+# The watchdog image: a hung MCU is reset by the CMSDK watchdog and boots into the safe state.
+add_test(NAME firmware.wdt.qemu
+         COMMAND ${PROJECT_SOURCE_DIR}/firmware/tools/run-qemu.sh ${DUALMOTOR_FW_BUILD_DIR}/wdt.elf)
+set_tests_properties(firmware.wdt.qemu PROPERTIES LABELS firmware TIMEOUT 120
+                     ENVIRONMENT "QEMU=${DUALMOTOR_QEMU_ARM}"
+                     PASS_REGULAR_EXPRESSION "wdt: PASS" FAIL_REGULAR_EXPRESSION "FATAL|wdt: FAIL")
 
 set(dualmotor_pil_cmd $<TARGET_FILE:dualmotor_pil> --image ${DUALMOTOR_FW_BUILD_DIR}/pil.elf
                       --qemu ${DUALMOTOR_QEMU_ARM})

@@ -7,9 +7,10 @@
 #   FIRMWARE_CHECK_STRICT=0  only report forbidden symbols (default: fail on them)
 #   FIRMWARE_RUN=0           build and check only, do not run QEMU
 #   JOBS=n                   parallel build jobs (default 2)
+#   FIRMWARE_BUILD_DIR=dir   build directory (default build/firmware)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=build/firmware
+build=${FIRMWARE_BUILD_DIR:-build/firmware}
 pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
 
 missing=()
@@ -36,7 +37,7 @@ if [[ "${FIRMWARE_CHECK_STRICT:-1}" != 1 ]]; then
   check+=(--report-only)
   echo "firmware: symbol check is REPORT-ONLY (FIRMWARE_CHECK_STRICT=0)"
 fi
-"${check[@]}" "$build"/bench.elf "$build"/pil.elf "$build"/stm32f4.elf
+"${check[@]}" "$build"/bench.elf "$build"/pil.elf "$build"/stm32f4.elf "$build"/wdt.elf
 
 if [[ "${FIRMWARE_RUN:-1}" == 1 ]]; then
   ctest --test-dir "$build" --output-on-failure -V -L firmware | grep -vE '^(UpdateCTest|Test project|Constructing|Checking test|Parse|Add test|test [0-9])' || true

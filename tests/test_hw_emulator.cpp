@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "dualmotor/hw/fakes.hpp"
 #include "dualmotor/hw/odrive_ascii.hpp"
@@ -125,9 +126,10 @@ struct Loop {
   OdriveEmulator emu;
   odrive::OdriveAsciiDriver::Config cfg;
 
-  explicit Loop(bool checksum = false) {
+  explicit Loop(bool checksum = false, std::uint32_t baud = 0) {
     cfg.protocol.checksum = checksum;
     if (checksum) cfg.baud = 460800;
+    if (baud != 0) cfg.baud = baud;
     REQUIRE(driver.configure(cfg).ok());
     REQUIRE(driver.open().ok());
   }
@@ -296,4 +298,89 @@ TEST_CASE("driver + emulator over a real pseudo-terminal", "[hw][emulator][pty][
   CHECK(emu.axis(0).armed());
   CHECK(emu.axis(0).input_torque == Approx(0.49).margin(1e-4));
   CHECK(driver.axis(0).feedback.position == Approx(0.1 * 48).margin(1e-5));
+}
+
+TEST_CASE("emulator: encoder frozen, feedback override, sc counted", "[hw][emulator]") {
+  OdriveEmulator e;
+  e.axis(0).physics.position = 2.0 * kTwoPi;
+  e.axis(0).physics.velocity = 0.5 * kTwoPi;
+  CHECK(talk(e, "f 0\n") == "2.000000 0.500000\r\n");
+  e.freeze_encoder(0);
+  e.axis(0).physics.position = 3.0 * kTwoPi;           // the motor moves on; the estimate does not
+  CHECK(talk(e, "f 0\n") == "0.000000 0.000000\r\n");  // 0.5.2+: invalid estimate reads 0
+  CHECK_FALSE(e.axis(0).armed());
+  CHECK(talk(e, "r axis0.error\n") == "256\r\n");        // ENCODER_FAILED
+  CHECK(talk(e, "r axis0.encoder.error\n") == "4\r\n");  // NO_RESPONSE
+  CHECK(e.clear_errors_received() == 0);
+  talk(e, "sc\n");
+  CHECK(e.clear_errors_received() == 1);
+  CHECK(e.axis(0).error == 0u);
+  const std::string bad = "0.12";  // truncated, no line end
+  e.set_feedback_override(reinterpret_cast<const std::uint8_t*>(bad.data()), bad.size());
+  CHECK(talk(e, "f 0\n") == bad);
+  CHECK(talk(e, "r vbus_voltage\n") == "24.000000\r\n");  // only `f` is replaced
+  e.set_feedback_override(nullptr, 0);
+  CHECK(talk(e, "f 0\n") == "0.000000 0.000000\r\n");
+}
+
+namespace {
+
+// Case 12 of the fault campaign at the driver level: what the ODrive (or the wire) can send
+// instead of an `f` reply, and the typed error each must give.
+struct Malformed {
+  const char* name;
+  std::string bytes;
+  odrive::Error expected;
+};
+
+std::vector<Malformed> malformed_replies() {
+  return {
+      {"truncated f (one field)", "0.123400\r\n", odrive::Error::kMissingField},
+      {"no line end", "0.123400 0.567800", odrive::Error::kNoLineEnd},
+      {"unknown command", "unknown command\r\n", odrive::Error::kUnknownCommand},
+      {"stray byte",
+       "0.123400 0.5678\x7f"
+       "00\r\n",
+       odrive::Error::kGarbled},
+      {"nan", "nan 0.567800\r\n", odrive::Error::kNonFinite},
+      {"1e39", "1e39 0.567800\r\n", odrive::Error::kOutOfRange},
+      {"over-long line", std::string(300, '1') + "\r\n", odrive::Error::kOverlong},
+      {"NUL", std::string("0.1234") + '\0' + "00 0.567800\r\n", odrive::Error::kGarbled},
+  };
+}
+
+}  // namespace
+
+TEST_CASE("driver + emulator: every malformed reply is a typed error, never 0.0",
+          "[hw][emulator][e2e][fault]") {
+  for (const Malformed& m : malformed_replies()) {
+    INFO(m.name);
+    // 921600 baud: even the 302-byte line arrives within the period (at 115200 it would take
+    // 26 ms, and be a missing reply first).
+    Loop l(false, 921600);
+    l.emu.axis(0).physics.position = 0.75 * kTwoPi;
+    l.emu.axis(0).physics.velocity = -0.5 * kTwoPi;
+    REQUIRE(l.period(0.0f).ok());
+    REQUIRE(l.period(0.0f).ok());  // a good reply: the feedback is known
+    const odrive::Feedback good = l.driver.axis(0).feedback;
+    REQUIRE(good.position == Approx(0.75 * kTwoPi).margin(1e-4));
+    l.emu.set_feedback_override(reinterpret_cast<const std::uint8_t*>(m.bytes.data()),
+                                m.bytes.size());
+    REQUIRE(l.period(0.0f).ok());  // this period's request gets the malformed reply
+    odrive::Result r = l.period(0.0f);
+    // "No line end" is a missing reply the first time (tolerated once), then the error.
+    if (r.ok() && m.expected == odrive::Error::kNoLineEnd) r = l.period(0.0f);
+    CHECK(r.error == m.expected);
+    CHECK_FALSE(l.driver.axis(0).fresh);
+    // The bad bytes never became a value: the last good feedback is held (not 0.0).
+    CHECK(l.driver.axis(0).feedback.position == good.position);
+    CHECK(l.driver.axis(0).feedback.velocity == good.velocity);
+    CHECK(std::string(r.status.message).size() > 0);
+    // N = 2 in a row (max_silent_drops + 1): the driver's comm fault (the prototype actuator
+    // latches kFaultCommLost on the first and gives up after comm_error_periods).
+    const odrive::Result r2 = l.period(0.0f);
+    CHECK_FALSE(r2.ok());
+    CHECK(l.driver.comm_fault());
+    CHECK(l.driver.axis(0).feedback.position == good.position);
+  }
 }

@@ -203,41 +203,8 @@ bool has(const std::string& s, const char* w) { return s.find(w) != std::string:
 
 }  // namespace
 
-TEST_CASE("virtual prototype: UART cut -> brake commanded before the ODrive watchdog disarms EM2",
-          "[hw][vp][fault]") {
-  const Setup s = setup("fall", kInjectAt + 1.5);
-  VirtualPrototype vp(s.scenario, s.sim, s.lift);
-  REQUIRE(vp.start());
-  vp.inject_at(InjectedFault::kUnplugged, kInjectAt);
-  const TrialLog& log = vp.run();
-  const Tick cut = vp.fault_injected_at();
-  const double t0 = vp.simulator().time() - to_seconds<double>(vp.simulator().now() - cut);
-  double commanded = -1, holds = -1;
-  for (const TrialRow& r : log.rows) {
-    if (r.t < t0) continue;
-    if (commanded < 0 && r.brake_cmd >= s.lift.brake.angle_max - 1e-9) commanded = r.t;
-    if (commanded >= 0 && holds < 0 && r.brake_torque > 0) holds = r.t;
-  }
-  const auto& axis = vp.devices().odrive().axis(0);
-  REQUIRE((axis.error & hw::odrive::kAxisErrorWatchdogExpired) != 0u);
-  // The exact expiry: the last feed that got through plus the timeout.
-  const Tick expiry = axis.last_feed + to_ticks(axis.watchdog_timeout);
-  const double t_expiry = t0 + to_seconds<double>(expiry - cut);
-  const double t_seen = t0 + to_seconds<double>(vp.devices().em2_disarmed_at() - cut);
-  std::printf(
-      "UART cut at %.4f s: brake commanded %.4f s (+%.1f ms), holds %.4f s (+%.1f ms), "
-      "watchdog expires %.4f s (+%.1f ms, seen %.4f s)\n",
-      t0, commanded, 1e3 * (commanded - t0), holds, 1e3 * (holds - t0), t_expiry,
-      1e3 * (t_expiry - t0), t_seen);
-  REQUIRE(commanded > 0);
-  REQUIRE(holds > 0);
-  CHECK(commanded < t_expiry);
-  CHECK(holds < t_expiry);
-  CHECK(t_seen >= t_expiry - 1e-9);
-  // Detection within the retry policy: two silent periods, the brake command in the next.
-  CHECK(commanded - t0 <= 3.5 * to_seconds<double>(vp.actuator().config().odrive.period));
-  CHECK(has(log.actuator_error, "stopped answering"));
-}
+// The UART-cut ordering test (brake commanded before the ODrive watchdog disarms EM2) moved to
+// tests/test_fault_campaign_devices.cpp, case 11.
 
 TEST_CASE("virtual prototype fault: ODrive unplugged", "[hw][vp][fault]") {
   CHECK(has(run_fault(InjectedFault::kUnplugged).cause, "stopped answering"));
@@ -262,6 +229,76 @@ TEST_CASE("virtual prototype fault: the ESCON drops ready", "[hw][vp][fault]") {
 }
 TEST_CASE("virtual prototype fault: the load cell is stuck", "[hw][vp][fault]") {
   CHECK(has(run_fault(InjectedFault::kLoadCellStuck).cause, "stuck"));
+}
+
+TEST_CASE("virtual prototype: E-stop and ESCON readback wired, no false trip", "[hw][vp]") {
+  const Setup s = setup("fall");
+  RunOptions o;
+  o.estop = true;
+  o.duty_readback = true;
+  VirtualPrototype vp(s.scenario, s.sim, s.lift, o);
+  REQUIRE(vp.start());
+  check_match(vp.run(), run_direct(s.scenario, s.sim, s.lift));
+  CHECK(vp.actuator().faults() == kFaultNone);
+  CHECK(vp.actuator().stats().duty_readback > 0.1f);
+}
+
+TEST_CASE("virtual prototype: configure() refuses to start with the E-stop pressed", "[hw][vp]") {
+  const Setup s = setup("fall", 1.0);
+  RunOptions o;
+  o.estop = true;
+  VirtualPrototype vp(s.scenario, s.sim, s.lift, o);
+  vp.devices().set_estop(true);
+  CHECK_FALSE(vp.start());
+  CHECK(has(vp.error(), "E-stop"));
+  CHECK((vp.actuator().faults() & kFaultEstop) != 0u);
+  // Without the input wired, the same pressed button is not seen (the option matters).
+  VirtualPrototype no(s.scenario, s.sim, s.lift);
+  no.devices().set_estop(true);
+  CHECK(no.start());
+}
+
+TEST_CASE("virtual prototype: an in-range ESCON duty mismatch trips after duty_mismatch_periods",
+          "[hw][vp][fault]") {
+  const Setup s = setup("fall", kInjectAt + 0.5);
+  RunOptions o;
+  o.duty_readback = true;
+  VirtualPrototype vp(s.scenario, s.sim, s.lift, o);
+  REQUIRE(vp.start());
+  InjectOptions io;
+  io.duty = 0.30f;  // inside 10..90 %, but not what the host writes (50 % at rest +- EM1)
+  vp.inject_at(InjectedFault::kEsconDutyStuck, kInjectAt, io);
+  const TrialLog& log = vp.run();
+  CHECK(has(log.actuator_error, "differs from the commanded duty"));
+  const double detect =
+      to_seconds<double>(vp.actuator().first_fault_time() - vp.fault_injected_at());
+  const std::uint32_t n = vp.actuator().config().duty_mismatch_periods;
+  INFO("detected after " << detect << " s");
+  // Compared at the read of each period: n periods from the injection, the first one included.
+  CHECK(detect == Approx((n - 1) * 0.004).margin(1e-6));
+  CHECK(log.rows.back().mode == static_cast<int>(Mode::kFault));
+}
+
+TEST_CASE("virtual prototype: the safe command is re-asserted every period in kError",
+          "[hw][vp][fault]") {
+  const Setup s = setup("fall", kInjectAt + 0.5);
+  RunOptions o;
+  o.estop = true;
+  VirtualPrototype vp(s.scenario, s.sim, s.lift, o);
+  REQUIRE(vp.start());
+  vp.inject_at(InjectedFault::kEstop, kInjectAt);
+  std::size_t servo_before = 0;
+  long error_periods = 0;
+  while (vp.step()) {
+    if (vp.actuator().state() == LifecycleState::kError) {
+      if (error_periods == 0) servo_before = vp.devices().servo_updates();
+      ++error_periods;
+    }
+  }
+  REQUIRE(error_periods > 100);
+  // One servo write per period in kError (the first counted period is the one that entered it).
+  CHECK(vp.devices().servo_updates() - servo_before == static_cast<std::size_t>(error_periods - 1));
+  CHECK(vp.actuator().stats().safe_reasserts == static_cast<std::uint64_t>(error_periods - 1));
 }
 
 TEST_CASE("virtual prototype: complete trial with other seeds", "[hw][vp][.stress]") {

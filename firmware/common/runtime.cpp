@@ -28,4 +28,7 @@ extern "C" {
   asm volatile("mrs %0, ipsr" : "=r"(ipsr));
   dualmotor::fw::fatal(dualmotor::fw::FatalCause::kException, ipsr & 0x1FFu);
 }
+
+/// The NMI: Default_Handler unless the image defines its own.
+__attribute__((weak)) void NMI_Handler() noexcept { Default_Handler(); }
 }

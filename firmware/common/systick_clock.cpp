@@ -5,19 +5,19 @@
 
 namespace dualmotor::fw {
 
-void SysTickClock::start(std::uint32_t core_hz) noexcept {
+void SysTickClock::start(std::uint32_t core_hz, std::uint32_t start_ms) noexcept {
   ticks_per_us_ = core_hz / 1000000u;
   if (ticks_per_us_ == 0u) ticks_per_us_ = 1u;
   reload_ = ticks_per_us_ * 1000u - 1u;
   cm4::reg(cm4::kSysTickCsr) = 0u;
   cm4::reg(cm4::kSysTickRvr) = reload_;
   cm4::reg(cm4::kSysTickCvr) = 0u;
-  ms_ = 0u;
+  ms_ = start_ms;
   // SysTick at the lowest priority: the UART interrupts may preempt it.
   cm4::reg(cm4::kScbShpr3) = (cm4::reg(cm4::kScbShpr3) & 0x00FFFFFFu) | (0xF0u << 24);
   cm4::reg(cm4::kSysTickCsr) = cm4::kCsrEnable | cm4::kCsrTickInt | cm4::kCsrClkSource;
-  last_us_ = 0u;
-  last_counts_ = 0u;
+  last_us_ = start_ms * 1000u;  // modulo 2^32, like raw_us()
+  last_counts_ = start_ms * (reload_ + 1u);
   ext_ = TickExtender(raw_us(), 0);
 }
 

@@ -19,8 +19,9 @@ namespace dualmotor::fw {
 class SysTickClock final : public Clock {
  public:
   /// Starts SysTick on the processor clock `core_hz` [Hz] (a multiple of 1 MHz, <= 16.7 GHz
-  /// / 1000) with a 1 ms period.
-  void start(std::uint32_t core_hz) noexcept;
+  /// / 1000) with a 1 ms period. `start_ms`: the millisecond count to start from (uptime tests:
+  /// close to 4294967 ms the 32-bit microsecond count wraps within seconds); now() starts at 0.
+  void start(std::uint32_t core_hz, std::uint32_t start_ms = 0) noexcept;
   /// The current time [us] since start().
   Tick now() noexcept override { return ext_.extend(raw_us()); }
   /// Busy-waits (wfi between SysTick interrupts) until now() >= `deadline`. Always true.

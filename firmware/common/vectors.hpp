@@ -16,6 +16,9 @@ void Reset_Handler();
 void Default_Handler() noexcept;
 /// SysTick interrupt (systick_handler in each image; calls SysTickClock::on_tick()).
 void SysTick_Handler() noexcept;
+/// Non-maskable interrupt (a watchdog's first expiry on mps2-an386): Default_Handler unless
+/// the image defines it (runtime.cpp, weak).
+void NMI_Handler() noexcept;
 }
 
 namespace dualmotor::fw {
@@ -29,8 +32,7 @@ inline constexpr std::size_t kSystemVectors = 16;
 }  // namespace dualmotor::fw
 
 /// The system part of a vector table (each board's vectors.cpp continues with its IRQs).
-#define DUALMOTOR_FW_SYSTEM_VECTORS                                                         \
-  reinterpret_cast<::dualmotor::fw::Vector>(_estack), Reset_Handler, Default_Handler,       \
-      Default_Handler, Default_Handler, Default_Handler, Default_Handler, nullptr, nullptr, \
-      nullptr, nullptr, Default_Handler, Default_Handler, nullptr, Default_Handler,         \
-      SysTick_Handler
+#define DUALMOTOR_FW_SYSTEM_VECTORS                                                                \
+  reinterpret_cast<::dualmotor::fw::Vector>(_estack), Reset_Handler, NMI_Handler, Default_Handler, \
+      Default_Handler, Default_Handler, Default_Handler, nullptr, nullptr, nullptr, nullptr,       \
+      Default_Handler, Default_Handler, nullptr, Default_Handler, SysTick_Handler

@@ -142,8 +142,9 @@ struct ActuatorTruth {
 /// read()/write() every period -> deactivate() (safe command, stop driving). A failed transition
 /// or an implementation's set_error() moves to kError with a readable cause; clear_error()
 /// returns to kUnconfigured. read() and write() outside kActive return IoStatus::kNotOpen and do
-/// nothing. Implementations own their devices (non-copyable); calls never throw and never block
-/// longer than their configured deadlines.
+/// nothing, except that write() in kError calls on_error_period() (hardware re-asserts its safe
+/// command there). Implementations own their devices (non-copyable); calls never throw and never
+/// block longer than their configured deadlines.
 template <typename S = double>
 class Actuator {
  public:
@@ -186,6 +187,7 @@ class Actuator {
   }
   /// Sends `cmd` to the drivers and the brake servo (kActive only).
   IoStatus write(const Command<S>& cmd) noexcept {
+    if (state_ == LifecycleState::kError) on_error_period();
     if (state_ != LifecycleState::kActive) return IoStatus::kNotOpen;
     return do_write(cmd);
   }
@@ -212,6 +214,9 @@ class Actuator {
   virtual IoStatus on_deactivate() noexcept { return IoStatus::kOk; }
   /// Called by clear_error() before the state returns to kUnconfigured.
   virtual void on_clear_error() noexcept {}
+  /// Called by write() in kError instead of do_write() (the command is ignored): hardware
+  /// re-asserts its own safe command here every period. Default: nothing.
+  virtual void on_error_period() noexcept {}
   /// The period's read (state is kActive).
   virtual IoStatus do_read(Measurements<S>& out) noexcept = 0;
   /// The period's write (state is kActive).

@@ -212,6 +212,12 @@ class FakePwm final : public PwmOut {
   std::size_t updates() const noexcept { return updates_; }
   /// Makes every call fail while set.
   void set_fail(bool f) noexcept { fail_ = f; }
+  /// The timer lost its compare values (a supply brown-out reset the peripheral): the line
+  /// stays low (no pulses) until the next set_duty()/set_pulse_us(); still open.
+  void reset_output() noexcept {
+    duty_ = 0.0f;
+    pulse_us_ = 0.0f;
+  }
 
  private:
   bool open_ = false;
@@ -259,6 +265,24 @@ class FakeDigitalIn final : public DigitalIn {
 
  private:
   bool level_ = false;
+  bool fail_ = false;
+};
+
+/// A PwmIn whose measured duty the test sets.
+class FakePwmIn final : public PwmIn {
+ public:
+  Status read_duty(float& duty) noexcept override {
+    if (fail_) return Status::failure(Code::kError, "fake pwm in: failure injected");
+    duty = duty_;
+    return Status::success();
+  }
+  /// Sets the duty read next, in [0, 1].
+  void set_duty(float d) noexcept { duty_ = d; }
+  /// Makes read_duty() fail while set.
+  void set_fail(bool f) noexcept { fail_ = f; }
+
+ private:
+  float duty_ = 0.5f;
   bool fail_ = false;
 };
 

@@ -61,6 +61,8 @@ struct PrototypeDevices {
   Hx711Source* load_cell = nullptr;          ///< HX711 (pins or another source)
   QuadratureCounter* em1_counter = nullptr;  ///< EM1 encoder
   QuadratureCounter* em2_counter = nullptr;  ///< EM2 encoder (Em2Source::kCounter only)
+  DigitalIn* estop = nullptr;                ///< E-stop contact (optional; nullptr: none)
+  PwmIn* escon_duty_in = nullptr;  ///< ESCON set-value line read back (optional; nullptr: none)
 };
 
 /// Configuration of a PrototypeActuator.
@@ -85,6 +87,9 @@ struct PrototypeConfig {
   EncoderConfig em1_encoder;              ///< EM1 counter scaling
   Em2Source em2_source = Em2Source::kOdrive;  ///< EM2 angle from the ODrive or a counter
   EncoderConfig em2_encoder;                  ///< EM2 counter scaling (kCounter)
+  bool estop_active_high = false;  ///< E-stop level that means "pressed" (false: NC contact)
+  float duty_tolerance = 0.02f;    ///< readback vs commanded ESCON duty, largest difference [-]
+  std::uint32_t duty_mismatch_periods = 2;  ///< in-range mismatches in a row = stuck line [-]
 
   /// Checks the fields that the devices' own validate() do not cover, then those.
   Status validate() const noexcept {
@@ -118,6 +123,12 @@ struct PrototypeConfig {
       s = em2_encoder.validate();
       if (!s.ok()) return s;
     }
+    if (!(duty_tolerance > 0.0f && duty_tolerance <= 0.1f))
+      return Status::failure(Code::kInvalidArgument,
+                             "prototype: duty_tolerance must be in (0, 0.1] (duty fraction)");
+    if (duty_mismatch_periods < 1 || duty_mismatch_periods > 50)
+      return Status::failure(Code::kInvalidArgument,
+                             "prototype: duty_mismatch_periods must be in [1, 50]");
     return watchdog_timing_check();
   }
 
@@ -185,6 +196,8 @@ struct PrototypeStats {
   std::uint64_t clamped = 0;         ///< set-points clamped to a device range
   std::uint64_t unfed_periods = 0;   ///< periods in which the ODrive watchdog was not fed
   std::uint64_t late_replies = 0;    ///< replies that came in a period that asked for nothing
+  std::uint64_t safe_reasserts = 0;  ///< periods in kError in which the safe command was rewritten
+  float duty_readback = -1.0f;       ///< last ESCON duty read back (-1: no readback) [-]
   odrive::Error last_odrive_error = odrive::Error::kNone;  ///< the most recent ODrive error
 };
 
@@ -229,6 +242,7 @@ class PrototypeActuator final : public Actuator<S> {
     first_fault_ = kNoStamp;
     stats_ = PrototypeStats{};
     pending_error_ = nullptr;
+    duty_mismatch_ = 0;
     if (dev_.odrive == nullptr || dev_.escon_pwm == nullptr || dev_.escon_enable == nullptr ||
         dev_.escon_ready == nullptr || dev_.servo_pwm == nullptr || dev_.load_cell == nullptr ||
         dev_.em1_counter == nullptr ||
@@ -249,6 +263,12 @@ class PrototypeActuator final : public Actuator<S> {
     s = escon_.ready(ready);
     if (!s.ok() || !ready) {
       return refuse(IoStatus::kError, s, "ESCON not ready (fault output active)", kFaultEm1Driver);
+    }
+    if (dev_.estop != nullptr) {
+      bool level = false;
+      s = dev_.estop->get(level);
+      if (!s.ok() || level == cfg_.estop_active_high)
+        return refuse(IoStatus::kError, s, "E-stop pressed (or its input unreadable)", kFaultEstop);
     }
     s = enc1_.open(cfg_.em1_encoder);
     if (!s.ok()) return refuse(IoStatus::kError, s, "EM1 encoder did not open", kFaultEncoder);
@@ -354,6 +374,17 @@ class PrototypeActuator final : public Actuator<S> {
     IoStatus st = IoStatus::kOk;
     out = Measurements<S>{};
     out.time = now;
+    // E-stop first: it does not depend on the UART or any other device.
+    if (dev_.estop != nullptr) {
+      bool level = false;
+      const Status es = dev_.estop->get(level);
+      if (!es.ok() || level == cfg_.estop_active_high) {
+        if (!es.ok()) message_ = es;  // an unreadable E-stop counts as pressed
+        latch(kFaultEstop, now);
+        pending_status_ = IoStatus::kError;
+        pending_error_ = "E-stop pressed (or its input unreadable)";
+      }
+    }
     // ODrive: the replies to the last period's requests.
     if (odrive_.pending()) {
       const odrive::Result r = odrive_.receive(now + cfg_.rx_wait);
@@ -422,6 +453,7 @@ class PrototypeActuator final : public Actuator<S> {
       pending_status_ = IoStatus::kError;
       pending_error_ = "ESCON dropped its ready output (EM1 drive fault)";
     }
+    check_duty_readback(now);
     // Load cell: poll, never wait.
     Hx711Sample smp;
     bool fresh = false;
@@ -502,6 +534,14 @@ class PrototypeActuator final : public Actuator<S> {
     return st;
   }
 
+  /// In kError, every period: the safe command is written again (brake pulse, EM1 at 0), so that
+  /// a servo or timer that lost its state in a brown-out gets it back within one period.
+  /// @rt_safe
+  void on_error_period() noexcept override {
+    ++stats_.safe_reasserts;
+    write_safe();
+  }
+
  private:
   odrive::Result write_axis(const char* suffix, float value) noexcept {
     char prop[48] = "axis0.";
@@ -550,6 +590,28 @@ class PrototypeActuator final : public Actuator<S> {
     have_raw_ = true;
   }
 
+  // The ESCON's set-value line read back: a duty outside the 10..90 % range (a line stuck low
+  // or high: no edges) at once, an in-range mismatch with the last commanded duty for
+  // duty_mismatch_periods periods in a row -> EM1 fault (the ESCON is then disabled).
+  void check_duty_readback(Tick now) noexcept {
+    if (dev_.escon_duty_in == nullptr) return;
+    float d = -1.0f;
+    const Status s = dev_.escon_duty_in->read_duty(d);
+    stats_.duty_readback = d;
+    const float tol = cfg_.duty_tolerance;
+    const bool outside = !s.ok() || !ascii::is_finite(d) || d < cfg_.escon.min_duty - tol ||
+                         d > cfg_.escon.max_duty + tol;
+    const float diff = d - escon_.duty();
+    duty_mismatch_ = outside || diff > tol || diff < -tol ? duty_mismatch_ + 1u : 0u;
+    if (outside || duty_mismatch_ >= cfg_.duty_mismatch_periods) {
+      if (!s.ok()) message_ = s;
+      latch(kFaultEm1Driver, now);
+      pending_status_ = IoStatus::kError;
+      pending_error_ = outside ? "ESCON set-value line stuck (duty outside 10..90 %)"
+                               : "ESCON set-value line differs from the commanded duty";
+    }
+  }
+
   void encoder_fault(const Status& s, Tick now) noexcept {
     message_ = s;
     latch(kFaultEncoder, now);
@@ -595,6 +657,7 @@ class PrototypeActuator final : public Actuator<S> {
   std::int32_t last_raw_ = 0;
   bool have_raw_ = false;
   std::uint32_t same_raw_ = 0;
+  std::uint32_t duty_mismatch_ = 0;
 };
 
 }  // namespace dualmotor::hw

@@ -113,6 +113,19 @@ class PwmOut {
   virtual Status set_duty(float duty) noexcept = 0;
 };
 
+/// A PWM input (timer in input-capture mode) that measures a line's duty cycle, e.g. the
+/// ESCON's set-value line read back at the drive's connector.
+class PwmIn {
+ public:
+  PwmIn() = default;
+  PwmIn(const PwmIn&) = delete;
+  PwmIn& operator=(const PwmIn&) = delete;
+  virtual ~PwmIn() = default;
+  /// The duty in [0, 1] of the last complete PWM cycle; a line without edges (stuck low or
+  /// high) reads 0 or 1.
+  virtual Status read_duty(float& duty) noexcept = 0;
+};
+
 /// A digital output (enable lines).
 class DigitalOut {
  public:

@@ -185,8 +185,17 @@ void OdriveEmulator::execute(const char* cmd, bool cs, Tick now) noexcept {
     case 'f': {
       if (axis_cmd(0, 0, v, axis) < 0) return;
       const OdriveAxisEmu& a = axes_[axis];
-      std::snprintf(buf, sizeof buf, "%f %f", a.physics.position / kTwoPi,
-                    a.physics.velocity / kTwoPi);
+      if (override_len_ > 0) {  // a malformed reply, byte for byte (no line end added)
+        queue(override_, override_len_, now + reply_delay_);
+        return;
+      }
+      if (a.encoder_frozen) {
+        // The estimate no longer updates; firmware >= 0.5.2 reports an invalid estimate as 0.
+        std::snprintf(buf, sizeof buf, "%f %f", 0.0, 0.0);
+      } else {
+        std::snprintf(buf, sizeof buf, "%f %f", a.physics.position / kTwoPi,
+                      a.physics.velocity / kTwoPi);
+      }
       reply(buf, cs, now);
       return;
     }
@@ -222,6 +231,7 @@ void OdriveEmulator::execute(const char* cmd, bool cs, Tick now) noexcept {
     case 's':
       if (cmd[1] == 'c' && cmd[2] == '\0') {
         for (auto& a : axes_) a.error = 0;
+        ++clear_errors_;
         return;
       }
       if ((cmd[1] == 's' || cmd[1] == 'e' || cmd[1] == 'r') && cmd[2] == '\0') return;
@@ -243,6 +253,8 @@ bool OdriveEmulator::read_property(const char* name, char* out, std::size_t cap)
   const char* p = name + 6;
   if (std::strcmp(p, "error") == 0) {
     std::snprintf(out, cap, "%u", a.error);
+  } else if (std::strcmp(p, "encoder.error") == 0) {
+    std::snprintf(out, cap, "%u", a.encoder_error);
   } else if (std::strcmp(p, "current_state") == 0) {
     std::snprintf(out, cap, "%u", a.current_state);
   } else if (std::strcmp(p, "config.enable_watchdog") == 0) {
@@ -302,6 +314,18 @@ void OdriveEmulator::inject_axis_error(std::size_t axis, std::uint32_t bits) noe
   OdriveAxisEmu& a = axes_[axis < 2 ? axis : 0];
   a.error |= bits;
   a.current_state = 1u;
+}
+
+void OdriveEmulator::freeze_encoder(std::size_t axis) noexcept {
+  OdriveAxisEmu& a = axes_[axis < 2 ? axis : 0];
+  a.encoder_frozen = true;
+  a.encoder_error |= kEmuEncoderErrorNoResponse;
+  inject_axis_error(axis, kEmuAxisErrorEncoderFailed);
+}
+
+void OdriveEmulator::set_feedback_override(const std::uint8_t* p, std::size_t n) noexcept {
+  override_len_ = n < sizeof override_ ? n : sizeof override_;
+  for (std::size_t i = 0; i < override_len_; ++i) override_[i] = p[i];
 }
 
 void OdriveEmulator::update(Tick now) noexcept {

@@ -40,10 +40,12 @@ struct OdriveAxisEmu {
   double input_vel = 0.0;                                       ///< last `v` set-point [turns/s]
   double input_pos = 0.0;                                       ///< last `p` set-point [turns]
   bool watchdog_enabled = false;                                ///< axisN.config.enable_watchdog
-  double watchdog_timeout = 0.0;  ///< axisN.config.watchdog_timeout [s]
-  Tick last_feed = 0;             ///< last watchdog feed [us]
-  double torque_constant = 0.04;  ///< axisN.motor.config.torque_constant [N m/A]
-  OdriveAxisPhysics physics;      ///< filled by the simulator
+  double watchdog_timeout = 0.0;    ///< axisN.config.watchdog_timeout [s]
+  Tick last_feed = 0;               ///< last watchdog feed [us]
+  double torque_constant = 0.04;    ///< axisN.motor.config.torque_constant [N m/A]
+  std::uint32_t encoder_error = 0;  ///< axisN.encoder.error bits (0x4 no response)
+  bool encoder_frozen = false;      ///< the estimate stopped updating (`f` reads 0 0)
+  OdriveAxisPhysics physics;        ///< filled by the simulator
 
   /// True in closed-loop control without errors.
   bool armed() const noexcept { return current_state == 8u && error == 0u; }
@@ -56,6 +58,15 @@ struct OdriveAxisEmu {
 
 /// Axis error bit the emulator sets for a non-finite set-point (inferred, unverified).
 inline constexpr std::uint32_t kEmuAxisErrorMotorFailed = 0x40u;
+/// Axis error bit ENCODER_FAILED (fw 0.5.x).
+inline constexpr std::uint32_t kEmuAxisErrorEncoderFailed = 0x100u;
+/// Axis error bit CONTROLLER_FAILED (fw 0.5.x: over-speed is a controller error).
+inline constexpr std::uint32_t kEmuAxisErrorControllerFailed = 0x200u;
+/// Axis error bit DC_BUS_OVER_VOLTAGE (fw 0.5.1 numbering; from 0.5.2 a board-level error
+/// that also disarms the axes; unverified).
+inline constexpr std::uint32_t kEmuAxisErrorDcBusOverVoltage = 0x4u;
+/// Encoder error bit NO_RESPONSE (fw 0.5.x).
+inline constexpr std::uint32_t kEmuEncoderErrorNoResponse = 0x4u;
 
 /// The emulator. Non-copyable; fixed buffers, no heap.
 class OdriveEmulator {
@@ -105,6 +116,14 @@ class OdriveEmulator {
   void set_corrupt_reply_checksum(bool c) noexcept { corrupt_reply_checksum_ = c; }
   /// Sets axis error bits (disarms the axis: state IDLE).
   void inject_axis_error(std::size_t axis, std::uint32_t bits) noexcept;
+  /// The encoder stops answering: encoder error NO_RESPONSE, axis error ENCODER_FAILED
+  /// (disarmed), `f` reads `0.000000 0.000000` (the 0.5.2+ invalid estimate).
+  void freeze_encoder(std::size_t axis) noexcept;
+  /// Every `f` reply is replaced by these `n` bytes, sent as they are (no line end added);
+  /// `n` = 0 restores normal replies. At most 300 bytes are kept.
+  void set_feedback_override(const std::uint8_t* p, std::size_t n) noexcept;
+  /// `sc` (clear errors) lines executed so far.
+  std::uint64_t clear_errors_received() const noexcept { return clear_errors_; }
 
   /// Lines processed (executed or answered).
   std::uint64_t lines_processed() const noexcept { return lines_processed_; }
@@ -137,6 +156,9 @@ class OdriveEmulator {
   std::size_t tx_tail_ = 0;
   std::uint64_t lines_processed_ = 0;
   std::uint64_t lines_dropped_ = 0;
+  std::uint64_t clear_errors_ = 0;
+  std::uint8_t override_[300] = {};
+  std::size_t override_len_ = 0;
 };
 
 }  // namespace dualmotor::hw::emu

@@ -79,7 +79,7 @@ Status SimDevices::SimHx711::read(int pulses, std::uint32_t& raw24) noexcept {
 Status SimDevices::SimCounter::read(std::uint32_t& count, Tick& stamp) noexcept {
   const double theta = motor == 1 ? sim.plant().theta1() : sim.plant().theta2();
   const auto c = static_cast<std::int64_t>(std::floor(theta * counts_per_rev / kTwoPi));
-  count = static_cast<std::uint32_t>(static_cast<std::uint64_t>(c));
+  count = static_cast<std::uint32_t>(static_cast<std::uint64_t>(c)) + offset;  // wraps mod 2^32
   stamp = sim.now();
   return Status::success();
 }
@@ -92,9 +92,37 @@ SimDevices::SimDevices(sim::SimulatedActuator<double>& sim, const PrototypeConfi
       enc1_(sim, 1, static_cast<double>(host.em1_encoder.counts_per_revolution)),
       enc2_(sim, 2, static_cast<double>(host.em2_encoder.counts_per_revolution)) {
   escon_ready_.set_level(host.escon.ready_active_high);
+  estop_.set_level(!host.estop_active_high);  // released
 }
 
 Status SimDevices::open() { return pty_.open(); }
+
+float SimDevices::line_duty() const noexcept {
+  return duty_stuck_ >= 0.0f ? duty_stuck_ : escon_pwm_.duty();
+}
+
+Status SimDevices::LineReadback::read_duty(float& duty) noexcept {
+  duty = dev.line_duty();
+  return Status::success();
+}
+
+void SimDevices::set_estop(bool pressed) noexcept {
+  estop_.set_level(pressed == host_.estop_active_high);
+}
+
+void SimDevices::set_servo_brownout(bool on) noexcept {
+  if (on && !brownout_) servo_pwm_.reset_output();
+  brownout_ = on;
+}
+
+void SimDevices::set_power_loss(bool off) noexcept {
+  power_off_ = off;
+  sim_.set_power(!off);
+  emu_.set_unplugged(off);
+  escon_ready_.set_level(off ? !host_.escon.ready_active_high : host_.escon.ready_active_high);
+  cell_.silent = off;
+  if (off) servo_pwm_.reset_output();
+}
 
 void SimDevices::set_load_cell_stuck(bool s) noexcept { cell_.stuck = s; }
 
@@ -108,6 +136,8 @@ PrototypeDevices SimDevices::devices(ByteStream& odrive_stream) noexcept {
   d.load_cell = &cell_;
   d.em1_counter = &enc1_;
   d.em2_counter = &enc2_;
+  d.estop = &estop_;
+  d.escon_duty_in = &duty_in_;
   return d;
 }
 
@@ -183,9 +213,9 @@ void SimDevices::apply_outputs() noexcept {
   bool ready = false;
   escon_ready_.get(ready);
   ready = ready == host_.escon.ready_active_high;
-  const bool em1_on = enabled && ready && escon_pwm_.is_open();
-  const float duty =
-      quantize_duty_ ? std::round(escon_pwm_.duty() * 1000.0f) / 1000.0f : escon_pwm_.duty();
+  const bool em1_on = enabled && ready && escon_pwm_.is_open() && !power_off_;
+  const float line = line_duty();
+  const float duty = quantize_duty_ ? std::round(line * 1000.0f) / 1000.0f : line;
   c.em1_mode = Em1Mode::kVelocity;
   c.em1_velocity = em1_on ? static_cast<double>(escon_value(host_.escon, duty)) : 0.0;
   // ODrive axis 0 = EM2: torque while armed, freewheeling (bridge off) when disarmed.
@@ -193,7 +223,8 @@ void SimDevices::apply_outputs() noexcept {
   const bool em2_on = a.armed();
   c.em2_torque = a.output_torque();
   // Servo: the angle of the pulse; no pulses = limp.
-  const bool servo_on = servo_pwm_.is_open() && servo_pwm_.pulse_us() > 0.0f;
+  const bool servo_on =
+      servo_pwm_.is_open() && servo_pwm_.pulse_us() > 0.0f && !brownout_ && !power_off_;
   c.brake_angle = servo_on ? static_cast<double>(servo_angle(host_.servo, servo_pwm_.pulse_us()))
                            : sim_.last_command().brake_angle;
   sim_.apply(c);
@@ -402,7 +433,7 @@ struct VirtualPrototype::Impl final : public LoopObserver<double> {
         clock(simu, dev),
         port(serial_config(dev, o), clock),
         stream(port, dev, clock),
-        act(dev.devices(stream), host, clock),
+        act(devices_for(dev, stream, o), host, clock),
         ctrl(lift),
         schedule(scenario, simu, ctrl),
         task(ctrl, &schedule),
@@ -415,6 +446,12 @@ struct VirtualPrototype::Impl final : public LoopObserver<double> {
     c.odrive.baud = o.baud;
     c.em2_source = o.em2_source;
     return c;
+  }
+  static PrototypeDevices devices_for(SimDevices& d, ByteStream& s, const RunOptions& o) {
+    PrototypeDevices p = d.devices(s);
+    if (!o.estop) p.estop = nullptr;
+    if (!o.duty_readback) p.escon_duty_in = nullptr;
+    return p;
   }
   static platform::SerialConfig serial_config(const SimDevices& d, const RunOptions& o) {
     platform::SerialConfig c;
@@ -444,6 +481,14 @@ struct VirtualPrototype::Impl final : public LoopObserver<double> {
     row.brake_cmd = r.command.brake_angle;
     row.brake_torque = t.brake_torque;
     row.faults = r.m.faults;
+    row.v0 = t.v0;
+    row.w1 = t.w1;
+    row.em1_mode = static_cast<int>(r.command.em1_mode);
+    row.em1_velocity = r.command.em1_velocity;
+    row.em2_torque = r.command.em2_torque;
+    row.finite = std::isfinite(r.command.em1_velocity) && std::isfinite(r.command.em1_torque) &&
+                 std::isfinite(r.command.em2_torque) && std::isfinite(r.command.brake_angle) &&
+                 std::isfinite(r.command.brake_torque);
     if (log->rows.size() < log->rows.capacity()) log->rows.push_back(row);
     log->lateness.add(r.lateness);
   }
@@ -480,6 +525,7 @@ VirtualPrototype::~VirtualPrototype() { delete impl_; }
 bool VirtualPrototype::start() {
   Impl& m = *impl_;
   m.dev.set_quantize_duty(m.opt.quantize_duty);
+  m.dev.set_counter_offset(m.opt.counter_offset);
   const Status s = m.dev.open();
   if (!s.ok()) {
     error_ = std::string("pty: ") + s.message;
@@ -494,44 +540,89 @@ bool VirtualPrototype::start() {
   return true;
 }
 
+void VirtualPrototype::apply(Slot& s, double t) {
+  Impl& m = *impl_;
+  s.at = m.simu.now();
+  s.t_at = t;
+  emu::OdriveEmulator& e = m.dev.odrive();
+  switch (s.fault) {
+    case InjectedFault::kUnplugged:
+      e.set_unplugged(true);
+      break;
+    case InjectedFault::kBadChecksum:
+      e.drop_next_lines(1 << 30);
+      break;
+    case InjectedFault::kLateReplies:
+      e.set_reply_delay(m.loop.config().period * 3 / 2);
+      break;
+    case InjectedFault::kWatchdog:
+      // The host stalls (swapped out, a debugger): no command reaches the ODrive.
+      m.clock.sleep_until(m.simu.now() + to_ticks(1.5 * m.host.watchdog_timeout));
+      break;
+    case InjectedFault::kAxisError:
+      e.inject_axis_error(0, emu::kEmuAxisErrorMotorFailed);
+      break;
+    case InjectedFault::kEsconNotReady:
+      m.dev.set_escon_ready(!m.host.escon.ready_active_high);
+      break;
+    case InjectedFault::kLoadCellStuck:
+      m.dev.set_load_cell_stuck(true);
+      break;
+    case InjectedFault::kEncoderFrozen:
+      e.freeze_encoder(0);
+      break;
+    case InjectedFault::kMalformed:
+      e.set_feedback_override(reinterpret_cast<const std::uint8_t*>(s.opt.bytes.data()),
+                              s.opt.bytes.size());
+      break;
+    case InjectedFault::kStall:
+      m.clock.sleep_until(m.simu.now() + s.opt.stall);
+      break;
+    case InjectedFault::kEstop:
+      m.dev.set_estop(true);
+      break;
+    case InjectedFault::kEstopUartCut:
+      m.dev.set_estop(true);
+      e.set_unplugged(true);
+      break;
+    case InjectedFault::kEsconDutyStuck:
+      m.dev.set_escon_duty_stuck(s.opt.duty);
+      break;
+    case InjectedFault::kServoBrownout:
+      m.dev.set_servo_brownout(true);
+      brownout_end_ = t + s.opt.duration;
+      break;
+    case InjectedFault::kPowerLoss:
+      m.dev.set_power_loss(true);
+      break;
+    case InjectedFault::kAxisErrorBits:
+      e.inject_axis_error(0, s.opt.axis_error);
+      break;
+    case InjectedFault::kGarbage:
+    case InjectedFault::kNone:
+      break;
+  }
+}
+
 bool VirtualPrototype::step() {
   Impl& m = *impl_;
   const double t = m.simu.time();
   if (t >= m.duration - 0.5 / m.scenario.sim.control_rate) return false;
-  if (fault_ != InjectedFault::kNone && injected_at_ == kNoStamp && t >= fault_time_) {
-    injected_at_ = m.simu.now();
-    emu::OdriveEmulator& e = m.dev.odrive();
-    switch (fault_) {
-      case InjectedFault::kUnplugged:
-        e.set_unplugged(true);
-        break;
-      case InjectedFault::kBadChecksum:
-        e.drop_next_lines(1 << 30);
-        break;
-      case InjectedFault::kLateReplies:
-        e.set_reply_delay(m.loop.config().period * 3 / 2);
-        break;
-      case InjectedFault::kWatchdog:
-        // The host stalls (swapped out, a debugger): no command reaches the ODrive.
-        m.clock.sleep_until(m.simu.now() + to_ticks(1.5 * m.host.watchdog_timeout));
-        break;
-      case InjectedFault::kAxisError:
-        e.inject_axis_error(0, emu::kEmuAxisErrorMotorFailed);
-        break;
-      case InjectedFault::kEsconNotReady:
-        m.dev.set_escon_ready(!m.host.escon.ready_active_high);
-        break;
-      case InjectedFault::kLoadCellStuck:
-        m.dev.set_load_cell_stuck(true);
-        break;
-      case InjectedFault::kGarbage:
-      case InjectedFault::kNone:
-        break;
-    }
+  for (Slot& sl : slots_) {
+    const bool mode_ok =
+        sl.opt.on_mode < 0 || static_cast<int>(m.ctrl.status().mode) == sl.opt.on_mode;
+    if (sl.fault != InjectedFault::kNone && sl.at == kNoStamp && t >= sl.time && mode_ok)
+      apply(sl, t);
   }
-  if (fault_ == InjectedFault::kGarbage && injected_at_ != kNoStamp) {
-    static const std::uint8_t noise[] = {0x00, 0xFE, '#', '?'};
-    m.dev.odrive().inject_garbage(noise, sizeof noise, m.simu.now());
+  if (brownout_end_ >= 0 && t >= brownout_end_) {
+    m.dev.set_servo_brownout(false);
+    brownout_end_ = -1;
+  }
+  for (const Slot& sl : slots_) {
+    if (sl.fault == InjectedFault::kGarbage && sl.at != kNoStamp) {
+      static const std::uint8_t noise[] = {0x00, 0xFE, '#', '?'};
+      m.dev.odrive().inject_garbage(noise, sizeof noise, m.simu.now());
+    }
   }
   const Tick w0 = m.wall.now();
   m.loop.period(m.task, &m);
@@ -564,6 +655,7 @@ const PrototypeActuator<double>& VirtualPrototype::actuator() const { return imp
 const sim::SimulatedActuator<double>& VirtualPrototype::simulator() const { return impl_->simu; }
 SimDevices& VirtualPrototype::devices() { return impl_->dev; }
 const LiftController<double>& VirtualPrototype::controller() const { return impl_->ctrl; }
+LiftController<double>& VirtualPrototype::controller_mut() { return impl_->ctrl; }
 std::string VirtualPrototype::tty() const { return impl_->dev.tty(); }
 
 TrialLog run_direct(const sim::Scenario& s, const sim::SimConfig& simc,

@@ -73,6 +73,29 @@ class SimDevices {
   void set_load_cell_silent(bool s) noexcept { cell_.silent = s; }
   /// The ESCON reads its PWM set value in 0.1 % duty steps (datasheet) while set (default).
   void set_quantize_duty(bool q) noexcept { quantize_duty_ = q; }
+  /// The ESCON's set-value line stuck at `duty` in [0, 1] (a short to ground: 0, to the logic
+  /// supply: 1; < 0 releases it). The ESCON then reads that duty; beyond 10..90 % it is taken
+  /// as the nearest end of the range (worst case, unverified: full speed at 100 %).
+  void set_escon_duty_stuck(float duty) noexcept { duty_stuck_ = duty; }
+  /// E-stop pressed (true) or released.
+  void set_estop(bool pressed) noexcept;
+  /// Servo supply brown-out on (true) or over: while on, the servo is limp; the brown-out also
+  /// resets the servo's PWM timer (shared rail), whose line stays low until the host writes a
+  /// pulse again.
+  void set_servo_brownout(bool on) noexcept;
+  /// Total power loss (true): drivers, servo, ODrive, ESCON and load cell unpowered.
+  void set_power_loss(bool off) noexcept;
+  /// Counts added to both quadrature counters (start near the 32-bit wrap). Set before start.
+  void set_counter_offset(std::uint32_t counts) noexcept {
+    enc1_.offset = counts;
+    enc2_.offset = counts;
+  }
+  /// Level changes of the ESCON enable line so far.
+  std::size_t escon_enable_edges() const noexcept { return escon_enable_.edges(); }
+  /// The host's servo pulse writes so far.
+  std::size_t servo_updates() const noexcept { return servo_pwm_.updates(); }
+  /// The E-stop input (for PrototypeDevices::estop).
+  DigitalIn& estop_input() noexcept { return estop_; }
 
   /// First time the emulated EM2 axis was seen disarmed after being armed [us] (kNoStamp).
   Tick em2_disarmed_at() const noexcept { return disarmed_at_; }
@@ -104,7 +127,15 @@ class SimDevices {
     sim::SimulatedActuator<double>& sim;
     int motor;
     double counts_per_rev;
+    std::uint32_t offset = 0;
   };
+  // The ESCON set-value line read back at the drive (the line's duty, stuck or not).
+  struct LineReadback final : public PwmIn {
+    explicit LineReadback(SimDevices& d) : dev(d) {}
+    Status read_duty(float& duty) noexcept override;
+    SimDevices& dev;
+  };
+  float line_duty() const noexcept;
 
   bool exchange_in(Tick now) noexcept;
   bool exchange_out(Tick now) noexcept;
@@ -121,6 +152,11 @@ class SimDevices {
   SimHx711 cell_;
   SimCounter enc1_;
   SimCounter enc2_;
+  FakeDigitalIn estop_;
+  LineReadback duty_in_{*this};
+  float duty_stuck_ = -1.0f;
+  bool brownout_ = false;
+  bool power_off_ = false;
   std::uint64_t host_written_ = 0;
   std::uint64_t host_read_ = 0;
   std::uint64_t device_written_ = 0;
@@ -184,6 +220,12 @@ struct TrialRow {
   double brake_cmd = 0;      ///< servo angle commanded [rad]
   double brake_torque = 0;   ///< brake torque applied [N m]
   std::uint32_t faults = 0;  ///< measurement fault bits the controller saw
+  double v0 = 0;             ///< true strap speed at the drum [m/s]
+  int em1_mode = 0;          ///< Em1Mode commanded
+  double em1_velocity = 0;   ///< EM1 speed commanded [rad/s]
+  double em2_torque = 0;     ///< EM2 torque commanded [N m]
+  double w1 = 0;             ///< true EM1 speed [rad/s]
+  bool finite = true;        ///< every command value finite
 };
 
 /// A run's log and summary.
@@ -233,19 +275,41 @@ struct RunOptions {
   std::uint32_t baud = 115200;                ///< UART rate [bit/s]
   Em2Source em2_source = Em2Source::kOdrive;  ///< EM2 feedback source
   bool quantize_duty = true;                  ///< ESCON set value in 0.1 % duty steps
+  bool estop = false;                         ///< wire an E-stop input (PrototypeDevices::estop)
+  bool duty_readback = false;                 ///< wire the ESCON set-value readback (escon_duty_in)
+  std::uint32_t counter_offset = 0;           ///< quadrature counters start at this count
 };
 
 /// A fault injected at a simulation time.
 enum class InjectedFault : std::uint8_t {
   kNone = 0,
-  kUnplugged,      ///< ODrive cable cut: no input, no replies
-  kGarbage,        ///< stray bytes before every reply
-  kBadChecksum,    ///< every command line arrives with a bad checksum (dropped: silence)
-  kLateReplies,    ///< replies 1.5 periods late
-  kWatchdog,       ///< the ODrive's watchdog expires (the host's feeds stop arriving)
-  kAxisError,      ///< ODrive axis error mid-motion
-  kEsconNotReady,  ///< the ESCON drops its ready output
-  kLoadCellStuck,  ///< the HX711 repeats its conversion
+  kUnplugged,       ///< ODrive cable cut: no input, no replies
+  kGarbage,         ///< stray bytes before every reply
+  kBadChecksum,     ///< every command line arrives with a bad checksum (dropped: silence)
+  kLateReplies,     ///< replies 1.5 periods late
+  kWatchdog,        ///< the ODrive's watchdog expires (the host's feeds stop arriving)
+  kAxisError,       ///< ODrive axis error mid-motion
+  kEsconNotReady,   ///< the ESCON drops its ready output
+  kLoadCellStuck,   ///< the HX711 repeats its conversion
+  kEncoderFrozen,   ///< EM2's encoder stops answering (ODrive: ENCODER_FAILED, `f` reads 0 0)
+  kMalformed,       ///< every `f` reply replaced by InjectOptions::bytes
+  kStall,           ///< the host stalls for InjectOptions::stall (loop overrun)
+  kEstop,           ///< the E-stop is pressed (RunOptions::estop)
+  kEstopUartCut,    ///< the E-stop is pressed and the UART is cut at the same instant
+  kEsconDutyStuck,  ///< the ESCON set-value line stuck at InjectOptions::duty
+  kServoBrownout,   ///< servo supply brown-out for InjectOptions::duration
+  kPowerLoss,       ///< total power loss (all devices)
+  kAxisErrorBits,   ///< ODrive axis error InjectOptions::axis_error mid-motion
+};
+
+/// Parameters of an injection.
+struct InjectOptions {
+  std::string bytes;             ///< kMalformed: the reply bytes, sent as they are
+  Tick stall = 0;                ///< kStall: how long the host stalls [us]
+  float duty = 1.0f;             ///< kEsconDutyStuck: the stuck duty [0, 1]
+  double duration = 0.1;         ///< kServoBrownout: length of the brown-out [s]
+  std::uint32_t axis_error = 0;  ///< kAxisErrorBits: the error bits
+  int on_mode = -1;              ///< >= 0: inject at the first period in this Mode after the time
 };
 
 /// The whole virtual prototype on one scenario: simulator, devices, lockstep clock, serial
@@ -261,11 +325,16 @@ class VirtualPrototype {
 
   /// Opens the pty, configures and activates the actuator. @return false with error().
   bool start();
-  /// Injects `f` at simulation time `t` [s] (one fault per run).
-  void inject_at(InjectedFault f, double t) noexcept {
-    fault_ = f;
-    fault_time_ = t;
+  /// Injects `f` at simulation time `t` [s] (the first call of a run; see also_inject_at()).
+  void inject_at(InjectedFault f, double t, const InjectOptions& o = InjectOptions{}) {
+    slots_[0] = Slot{f, t, o, kNoStamp, -1};
   }
+  /// A second injection in the same run (e.g. a brown-out while the safe state holds).
+  void also_inject_at(InjectedFault f, double t, const InjectOptions& o = InjectOptions{}) {
+    slots_[1] = Slot{f, t, o, kNoStamp, -1};
+  }
+  /// The controller (mutable: operator requests in tests).
+  LiftController<double>& controller_mut();
   /// Runs to the end (start() first). @return the log.
   const TrialLog& run();
   /// One period. @return false at the end.
@@ -285,17 +354,30 @@ class VirtualPrototype {
   const LiftController<double>& controller() const;
   /// The pty path the host talks to.
   std::string tty() const;
-  /// Time of the injected fault on the controller clock [us] (kNoStamp before).
-  Tick fault_injected_at() const noexcept { return injected_at_; }
+  /// Time of the (first) injected fault on the controller clock [us] (kNoStamp before).
+  Tick fault_injected_at() const noexcept { return slots_[0].at; }
+  /// Time of the second injection [us] (kNoStamp before or none).
+  Tick second_injected_at() const noexcept { return slots_[1].at; }
+  /// Simulation time of the (first) injection [s] (-1 before).
+  double fault_injected_time() const noexcept { return slots_[0].t_at; }
+  /// Simulation time of the second injection [s] (-1 before or none).
+  double second_injected_time() const noexcept { return slots_[1].t_at; }
 
  private:
   struct Impl;
   Impl* impl_;
   TrialLog log_;
   std::string error_;
-  InjectedFault fault_ = InjectedFault::kNone;
-  double fault_time_ = 0;
-  Tick injected_at_ = kNoStamp;
+  struct Slot {
+    InjectedFault fault = InjectedFault::kNone;
+    double time = 0;  // [s]
+    InjectOptions opt{};
+    Tick at = kNoStamp;  // when it happened
+    double t_at = -1;    // when it happened [s]
+  };
+  void apply(Slot& s, double t);
+  Slot slots_[2]{};
+  double brownout_end_ = -1;
 };
 
 /// The same scenario run directly (ScenarioRunner over SimulatedActuator), logged the same way.

@@ -298,7 +298,8 @@ class LiftController {
     return c;
   }
 
-  ModeInput<S> inputs(const Measurements<S>& m, const OperatorInput<S>& op, S dt) noexcept {
+  DUALMOTOR_ALWAYS_INLINE ModeInput<S> inputs(const Measurements<S>& m, const OperatorInput<S>& op,
+                                              S dt) noexcept {
     ModeInput<S> in;
     in.m = &m;
     in.h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
@@ -433,7 +434,7 @@ class LiftController {
 
   // The active mode's block; the output is constructed in place (no copies). Fault: the safe
   // command (replaced by the output stage's safe command anyway).
-  ModeOutput<S> step_active(const ModeInput<S>& in) noexcept {
+  DUALMOTOR_ALWAYS_INLINE ModeOutput<S> step_active(const ModeInput<S>& in) noexcept {
     switch (fsm_.mode()) {
       case Mode::kTransfer:
         return transfer_.step(in);
@@ -451,7 +452,8 @@ class LiftController {
     return o;
   }
 
-  Command<S> run_mode(const ModeInput<S>& in, const OperatorInput<S>& op) noexcept {
+  DUALMOTOR_ALWAYS_INLINE Command<S> run_mode(const ModeInput<S>& in,
+                                              const OperatorInput<S>& op) noexcept {
     const ModeOutput<S> o = step_active(in);
     if (fsm_.mode() == Mode::kTransfer) {
       // Weighing: mass in use = max(last operator entry, valid still weighings since reset or
@@ -478,8 +480,8 @@ class LiftController {
     return o.command;
   }
 
-  Command<S> output_stage(Command<S> c, const ModeInput<S>& in,
-                          const OperatorInput<S>& op) noexcept {
+  DUALMOTOR_ALWAYS_INLINE Command<S> output_stage(Command<S> c, const ModeInput<S>& in,
+                                                  const OperatorInput<S>& op) noexcept {
     const bool finite = is_finite(c.em1_velocity) && is_finite(c.em1_torque) &&
                         is_finite(c.em2_torque) && is_finite(c.brake_torque) &&
                         is_finite(c.brake_angle);
@@ -523,7 +525,7 @@ class LiftController {
   // apply()/reset() (which set assemble_all_), so each period copies the common part and the
   // active block's part; every part is copied when the mode changes (assembled_status() is the
   // full assembly, which tests compare with this). @rt_safe
-  void assemble_status(const Command<S>& c) noexcept {
+  DUALMOTOR_ALWAYS_INLINE void assemble_status(const Command<S>& c) noexcept {
     LiftStatus<S>& st = status_;
     const Mode mode = fsm_.mode();
     const bool all = assemble_all_ || mode != st.mode;

@@ -6,6 +6,15 @@
 #include <cmath>
 #include <type_traits>
 
+/// Marks a helper that a control step calls once per period as always inlined (GCC, Clang):
+/// the step stays one function, as if written in place, whatever the compiler's size heuristics
+/// decide for a large step. Plain `inline` with other compilers.
+#if defined(__GNUC__) || defined(__clang__)
+#define DUALMOTOR_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define DUALMOTOR_ALWAYS_INLINE inline
+#endif
+
 /// @defgroup core Model core
 /// Parameters, kinematics, dynamics, friction: the physics of the dual-motor actuator.
 

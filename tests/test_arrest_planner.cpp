@@ -11,6 +11,7 @@
 #include <limits>
 
 #include <dualmotor/control/arrest_planner.hpp>
+#include <dualmotor/control/safety.hpp>
 
 #include "support/alloc_counter.hpp"
 #include "support/random.hpp"
@@ -259,6 +260,7 @@ namespace {
 struct LoopResult {
   double distance_from_onset = 0;
   double peak_decel = 0;
+  double peak_force = 0;  // largest strap force [N]
   bool stopped = false;
   ArrestStatus first_status = ArrestStatus::kInvalidInput;
   ArrestStatus last_status = ArrestStatus::kInvalidInput;
@@ -266,7 +268,8 @@ struct LoopResult {
 
 template <typename S>
 LoopResult run_closed_loop(const ArrestPlannerConfig<S>& c, double m_weighed, double m_true,
-                           double v_det, double lost_at_det, double dt, bool planner_estimate) {
+                           double v_det, double lost_at_det, double dt, bool planner_estimate,
+                           double brake_scale = 1.0) {
   LoopResult r;
   ArrestPlanner<S> planner(c);
   planner.reset();
@@ -313,9 +316,12 @@ LoopResult run_closed_loop(const ArrestPlannerConfig<S>& c, double m_weighed, do
     for (int i = 0; i < sub; ++i) {
       const double d = delayed - angle;
       angle += std::fmax(-w_servo * h, std::fmin(w_servo * h, d));
-      const double tb =
-          angle > angle_contact ? k * (std::fmin(angle, angle_max) - angle_contact) : 0.0;
+      // The true brake: brake_scale times the calibration the planner knows.
+      const double tb = angle > angle_contact
+                            ? brake_scale * k * (std::fmin(angle, angle_max) - angle_contact)
+                            : 0.0;
       const double F = R2_r * (tb + tau2);
+      r.peak_force = std::fmax(r.peak_force, F);
       const double decel = (F - m_true * g) / M;
       r.peak_decel = std::fmax(r.peak_decel, decel);
       const double un = u - decel * h;
@@ -437,4 +443,140 @@ TEMPLATE_TEST_CASE("planner steps do not allocate; bad input fails closed; confi
   char buf[256];
   v[0].format(buf, sizeof buf);
   CHECK(std::strstr(buf, "arrest_planner.servo_speed") != nullptr);
+}
+
+namespace {
+/// A random planner configuration as a certified robot declares it: servo delay 20-400 ms,
+/// rate 5-11 rad/s, the brake tolerance 0.3, the strap stiffness 4e4 N/m, the 5 % mass margin.
+template <typename S>
+ArrestPlannerConfig<S> certified_config(Rng& rng) {
+  ArrestPlannerConfig<S> c;
+  c.servo_delay = S(rng.uniform(0.02, 0.40));
+  c.servo_speed = S(rng.uniform(5.0, 11.0));
+  c.brake_tolerance = S(0.3);
+  c.strap_stiffness = S(4e4);
+  return c;
+}
+}  // namespace
+
+TEMPLATE_TEST_CASE("the brake tolerance and the strap stretch are counted in the prediction",
+                   "[arrest][margins]", float, double) {
+  using S = TestType;
+  Rng rng(1410u);
+  for (int i = 0; i < 40; ++i) {
+    ArrestPlannerConfig<S> c = certified_config<S>(rng);
+    const S m = S(rng.uniform(40.0, 200.0));
+    const S v = S(rng.uniform(0.4, 1.0));
+    const ArrestPlanner<S> planner(c);
+    const ArrestPlan<S> p = planner.plan(-v, S(0.05), m, S(0), S(0));
+    // Independent: the oracle with the brake at 70 % (capacity and rate) and the stretch F/k.
+    const double mp = static_cast<double>(m * (S(1) + c.mass_margin));
+    const double fb_max = 0.7 * static_cast<double>(c.brake_force_max());
+    const double f2 = static_cast<double>(c.em2_force_max());
+    const double target = static_cast<double>(p.force_target);
+    const double d = oracle_distance(static_cast<double>(v), mp, static_cast<double>(c.moving_mass),
+                                     static_cast<double>(c.g), fb_max, f2,
+                                     0.7 * static_cast<double>(c.force_rate()), 0.0,
+                                     static_cast<double>(c.dead_time()), target);
+    const double stretch = std::fmin(target, fb_max + f2) / 4e4;
+    INFO("case " << i << ": m " << m << " v " << v << " status " << dualmotor::to_string(p.status)
+                 << " oracle " << d << " + " << stretch << " planner "
+                 << p.stop_distance_from_onset);
+    if (!std::isfinite(d)) continue;
+    CHECK(static_cast<double>(p.stop_distance_from_onset) ==
+          Approx(0.05 + d + stretch).margin(20 * tol_abs<S>()));
+    CHECK(static_cast<double>(p.strap_stretch) == Approx(stretch).margin(1e-5));
+    // Without the margins the same plan predicts a shorter drop.
+    ArrestPlannerConfig<S> ideal = c;
+    ideal.brake_tolerance = S(0);
+    ideal.strap_stiffness = S(0);
+    const ArrestPlan<S> q = ArrestPlanner<S>(ideal).plan(-v, S(0.05), m, S(0), S(0));
+    CHECK(q.a_required <= p.a_required + S(1e-4));
+  }
+}
+
+TEMPLATE_TEST_CASE(
+    "interlock-accepted worst cases keep the budget in the closed loop; refused ones do not",
+    "[arrest][interlock][closed_loop]", float, double) {
+  using S = TestType;
+  Rng rng(1411u);
+  const int n = dualmotor::test::random_cases(120);
+  int accepted = 0, refused = 0;
+  for (int i = 0; i < n; ++i) {
+    const ArrestPlannerConfig<S> c = certified_config<S>(rng);
+    const double m = rng.uniform(40.0, 272.0);
+    const double v = rng.uniform(0.35, 1.1);
+    const double lost = rng.uniform(0.0, 0.2);
+    const ArrestFeasibility<S> f = dualmotor::arrest_feasibility(c, S(m), S(-v), S(lost));
+    // The declared worst case: the weighing 5 % low, the brake 30 % weak.
+    const double m_true = m * (1.0 + static_cast<double>(c.mass_margin));
+    const double dt = (i % 2) == 0 ? 0.004 : 0.001;
+    const LoopResult r = run_closed_loop<S>(c, m, m_true, v, lost, dt, (i % 4) < 2, 0.7);
+    const double drop = r.distance_from_onset + r.peak_force / 4e4;
+    INFO("case " << i << ": m " << m << " v " << v << " lost " << lost << " delay " << c.servo_delay
+                 << " rate " << c.servo_speed << " feasible " << f.feasible << " d_tol "
+                 << f.distance_tolerable << " drop " << drop << " peak " << r.peak_decel);
+    REQUIRE(r.stopped);
+    if (f.feasible) {
+      ++accepted;
+      // Accepted: the worst case keeps the budget (the planner re-plans every period).
+      CHECK(drop <= static_cast<double>(c.budget));
+    } else if (f.holds && f.distance_tolerable > f.budget + S(0.03)) {
+      ++refused;
+      // Clearly refused: the same worst case at the tolerable deceleration would not keep it.
+      CHECK((drop > static_cast<double>(c.budget) || r.peak_decel > 2.0));
+    }
+  }
+  CHECK(accepted > n / 8);
+  CHECK(refused > n / 8);
+}
+
+TEMPLATE_TEST_CASE(
+    "EM2 overspeed during an arrest: the fall's own speed is allowed, a runaway is not",
+    "[arrest][safety]", float, double) {
+  using S = TestType;
+  const dualmotor::ActuatorParams<S> p = dualmotor::prototype_params<S>();
+  dualmotor::SafetyMonitor<S> mon(dualmotor::SafetyConfig<S>{}, p);
+  const S limit = mon.w2_limit();  // 1.5 x EM2's no-load speed
+  REQUIRE(static_cast<double>(limit) == Approx(1.5 * 24.0 / 0.0624).epsilon(1e-5));
+  auto meas = [&](int k, S w2) {
+    dualmotor::Measurements<S> m;
+    m.time = 4000 * static_cast<dualmotor::Tick>(k + 1);
+    m.encoder_stamp = m.time;
+    m.force_stamp = m.time;
+    m.force = S(500);
+    m.w2 = w2;
+    return m;
+  };
+  int k = 0;
+  // A fall at 1.5 m/s (EM2 at -675 rad/s, beyond the limit): a fault without the allowance...
+  const S w_fall = S(-1.5) * p.R2 / p.r;
+  mon.step(meas(k++, S(0)), S(0.004));
+  REQUIRE_FALSE(mon.latched());
+  mon.step(meas(k++, w_fall), S(0.004));
+  CHECK(mon.fault().cause == dualmotor::FaultCause::kEm2Overspeed);
+  // ... none with the allowance the arrest sets (the fall's speed explained: here 1.7 m/s).
+  mon.reset();
+  for (int i = 0; i < 10; ++i) {
+    mon.set_em2_fall_allowance(S(1.7) * p.R2 / p.r);
+    mon.step(meas(k++, w_fall), S(0.004));
+  }
+  CHECK_FALSE(mon.latched());
+  CHECK(mon.w2_down_limit() > limit);
+  // A downward runaway beyond the envelope still faults, with the envelope as the limit.
+  mon.set_em2_fall_allowance(S(1.7) * p.R2 / p.r);
+  mon.step(meas(k++, S(-2.5) * p.R2 / p.r), S(0.004));
+  REQUIRE(mon.fault().cause == dualmotor::FaultCause::kEm2Overspeed);
+  CHECK(static_cast<double>(mon.fault().limit) ==
+        Approx(static_cast<double>(S(1.7) * p.R2 / p.r)).epsilon(1e-5));
+  // Upward, the allowance does not apply.
+  mon.reset();
+  mon.set_em2_fall_allowance(S(1.7) * p.R2 / p.r);
+  mon.step(meas(k++, -w_fall), S(0.004));
+  CHECK(mon.fault().cause == dualmotor::FaultCause::kEm2Overspeed);
+  // Reset and bad values clear it: the configured limit again.
+  mon.reset();
+  CHECK(mon.w2_down_limit() == limit);
+  mon.set_em2_fall_allowance(std::numeric_limits<S>::quiet_NaN());
+  CHECK(mon.w2_down_limit() == limit);
 }

@@ -414,3 +414,67 @@ TEMPLATE_TEST_CASE("detector steps do not allocate; validation names the field",
   v[0].format(buf, sizeof buf);
   CHECK(std::strstr(buf, "fall_detection.v_predicted") != nullptr);
 }
+
+TEMPLATE_TEST_CASE("the interlock's detection model is conservative against the detector",
+                   "[fall_detection][model]", float, double) {
+  using S = TestType;
+  Rng rng(1412u);
+  for (int variant = 0; variant < 2; ++variant) {
+    const PredictiveFallDetectorConfig<S> cfg =
+        variant == 0 ? PredictiveFallDetectorConfig<S>{} : PredictiveFallDetectorConfig<S>::paper();
+    for (int i = 0; i < 24; ++i) {
+      const double a = rng.uniform(2.5, kG);
+      const double dt = (i % 2) ? 0.004 : 0.001;
+      const double t0 = rng.uniform(0.2, 0.4);
+      // A constant-acceleration fall from rest (a 2 ms jerk ramp), nothing on the load cell.
+      const Motion m = legs_give_way(t0, a, 0.002, 100.0);
+      const Run r = simulate<S>(m, cfg, 80.0, dt, 80.0, 0.005, 300u + static_cast<unsigned>(i));
+      REQUIRE(r.detected);
+      // The model: the rules' threshold times, then the debounce (at least min_periods
+      // periods), one period of sampling and one of the speed's differencing.
+      const double debounce =
+          std::fmax(static_cast<double>(cfg.debounce_time), cfg.min_periods * dt);
+      const dualmotor::DetectionModel<S> d =
+          dualmotor::model_detection(cfg, S(a), S(debounce), S(2 * dt));
+      const double t_sim = r.t_detect - t0;
+      INFO("variant " << variant << " a " << a << " dt " << dt << ": detector at " << t_sim
+                      << " s (" << dualmotor::to_string(r.rule) << "), model " << d.time << " s, v "
+                      << d.speed << ", lost " << d.height_lost);
+      // Conservative (never earlier than the detector, 2 ms of sensor noise allowed) and not
+      // far off (within 3 periods + the filter's lag).
+      CHECK(t_sim <= static_cast<double>(d.time) + 0.002);
+      CHECK(t_sim >= static_cast<double>(d.time) - 3 * dt - 0.02);
+      CHECK(static_cast<double>(d.height_lost) ==
+            Approx(0.5 * a * static_cast<double>(d.time * d.time)).epsilon(1e-4));
+    }
+  }
+  // Degenerate input: no detection ever.
+  const dualmotor::DetectionModel<S> z =
+      dualmotor::model_detection(PredictiveFallDetectorConfig<S>{}, S(0), S(0), S(0));
+  CHECK(std::isinf(static_cast<double>(z.speed)));
+}
+
+TEMPLATE_TEST_CASE("a stumble's dip before the fall counts in the height lost",
+                   "[fall_detection][onset]", float, double) {
+  using S = TestType;
+  const PredictiveFallDetectorConfig<S> cfg;
+  // A dip of 0.12 m (minimum jerk over 0.5 s, 0.45 m/s peak, below the predictive rule), a
+  // 0.1 s pause, then a 5 m/s^2 collapse.
+  const double d = 0.12, T = 0.5, t0 = 0.3, tf = t0 + T + 0.1;
+  Motion m;
+  m.onset = t0;
+  m.accel = [=](double t) {
+    if (t < tf) return -min_jerk_accel(t - t0, T, d);
+    return -5.0 * std::fmin(1.0, (t - tf) / 0.01);
+  };
+  m.force = [](double) { return 150.0; };
+  m.duration = tf + 1.0;
+  const Run r = simulate<S>(m, cfg, 80.0, 0.004, 80.0, 0.005, 11u);
+  INFO("detected at " << r.t_detect << " s, rule " << dualmotor::to_string(r.rule) << ", lost est "
+                      << r.height_lost_est << " true " << r.height_lost_true);
+  REQUIRE(r.detected);
+  CHECK(r.t_detect > tf);
+  // Counted from the dip's start (the peak hold sinks 0.01 m/s for 0.7 s: 7 mm under).
+  CHECK(r.height_lost_est >= r.height_lost_true - 0.008);
+  CHECK(r.height_lost_est > d);
+}

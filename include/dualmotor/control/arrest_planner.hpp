@@ -151,6 +151,13 @@ struct ArrestPlannerConfig {
   S a_absolute = S(5);            ///< never plan more than this [m/s^2]
   S g = kGravity<S>;              ///< gravity [m/s^2]
   int iterations = 40;            ///< bisection steps (fixed: bounded, deterministic cost)
+  S brake_tolerance = S(0);       ///< declared tolerance of the brake's true torque against the
+                                  ///< calibration, +-: predictions assume `1 - brake_tolerance`
+                                  ///< of it (capacity, rate, present force) [-], in [0, 0.9)
+  S strap_stiffness = S(0);       ///< strap + harness stiffness [N/m]; > 0: the stretch the
+                                  ///< arrest force adds, `F* / strap_stiffness`, is taken out
+                                  ///< of the budget (the patient drops by it more than the
+                                  ///< strap output); 0: a rigid strap
 
   /// Brake capacity at the strap `R2 tau_B,max / r` (slipping) [N].
   S brake_force_max() const noexcept { return R2 * brake_torque_max / r; }
@@ -163,6 +170,13 @@ struct ArrestPlannerConfig {
   /// Dead time from the first brake command to the first brake torque: transport delay plus
   /// the clearance travel [s].
   S dead_time() const noexcept { return servo_delay + clearance_angle / servo_speed; }
+  /// Share of the calibrated brake torque the predictions count on, `1 - brake_tolerance`.
+  S brake_factor() const noexcept { return S(1) - brake_tolerance; }
+  /// Strap stretch under the strap force `f` [N]: `f / strap_stiffness`, 0 for a rigid strap
+  /// [m].
+  S stretch(S f) const noexcept {
+    return strap_stiffness > S(0) && f > S(0) ? f / strap_stiffness : S(0);
+  }
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
@@ -188,6 +202,8 @@ struct ArrestPlannerConfig {
     v.range(section, "a_absolute", a_absolute, a_tolerable, 50.0);
     v.range(section, "g", g, 0.0, 100.0, true, false);
     v.range(section, "iterations", iterations, 8.0, 200.0);
+    v.range(section, "brake_tolerance", brake_tolerance, 0.0, 0.9, false, true);
+    v.range(section, "strap_stiffness", strap_stiffness, 0.0, 1e9);
   }
   /// Every invalid field.
   Validation validate() const noexcept {
@@ -249,7 +265,8 @@ struct ArrestPlan {
   S em2_force = S(0);      ///< EM2's share now, `clamp(force_target - brake force, 0, peak)` [N]
   S em2_torque = S(0);     ///< EM2 torque for that share, >= 0 (lifting) [N m]
   S stop_distance = S(0);  ///< predicted height lost from now to the stop [m] (+inf: never)
-  S stop_distance_from_onset = S(0);  ///< height_lost + stop_distance [m]
+  S strap_stretch = S(0);  ///< stretch the target force adds to the patient's drop [m]
+  S stop_distance_from_onset = S(0);  ///< height_lost + stop_distance + strap_stretch [m]
   S stop_time = S(0);                 ///< predicted time from now to the stop [s]
   S budget_left = S(0);               ///< budget - distance_margin - height_lost [m]
   S planning_mass = S(0);             ///< `m (1 + mass_margin)` [kg]
@@ -323,6 +340,8 @@ class ArrestPlanner {
     const S W = mp * cfg_.g;
     const S u = v0 < S(0) ? -v0 : S(0);
     const S fb0 = is_finite(brake_force) ? clamp(brake_force, S(0), fb_max) : S(0);
+    const S kb = cfg_.brake_factor();
+    const S fb0_low = kb * fb0;  // what the brake surely gives now
     const S t_det = (is_finite(time_since_detection) && time_since_detection > S(0))
                         ? time_since_detection
                         : S(0);
@@ -331,24 +350,26 @@ class ArrestPlanner {
     const S left = cfg_.budget - cfg_.distance_margin - height_lost;
     o.planning_mass = mp;
     o.budget_left = left;
-    const S a_cap = (fb_max + f2 - W) / M;
+    const S a_cap = (kb * fb_max + f2 - W) / M;
     const S a_max = a_cap < cfg_.a_absolute ? a_cap : cfg_.a_absolute;
     o.a_max = a_max;
 
-    const StopPrediction<S> at_max = predict(a_max, u, W, M, fb0, hold);
+    const S at_max = total(a_max, u, W, M, fb0_low, hold);
     S a_d = a_max;
-    if (!(at_max.distance <= left)) {
+    bool cannot = false;
+    if (!(at_max <= left)) {
+      cannot = true;
       o.status = ArrestStatus::kCannotKeepBudget;
       o.a_required = std::numeric_limits<S>::infinity();
     } else {
       S lo = S(0);
       S hi = a_max > S(0) ? a_max : S(0);
-      if (predict(lo, u, W, M, fb0, hold).distance <= left) {
+      if (total(lo, u, W, M, fb0_low, hold) <= left) {
         hi = lo;
       } else {
         for (int i = 0; i < cfg_.iterations; ++i) {
           const S mid = S(0.5) * (lo + hi);
-          if (predict(mid, u, W, M, fb0, hold).distance <= left) {
+          if (total(mid, u, W, M, fb0_low, hold) <= left) {
             hi = mid;
           } else {
             lo = mid;
@@ -365,15 +386,19 @@ class ArrestPlanner {
     o.a_d = a_d;
     const S target = W + M * a_d;
     o.force_target = target;
-    const S fb_cmd = clamp(target, S(0), fb_max);
+    // The brake is commanded to the target on its calibration (a nominal brake alone gives
+    // it); EM2 fills what the brake surely gives now. Past the budget: everything there is,
+    // the brake's margin above the declared tolerance included.
+    const S fb_cmd = cannot ? fb_max : clamp(target, S(0), fb_max);
     o.brake_force = fb_cmd;
     o.brake_torque = cfg_.r * fb_cmd / cfg_.R2;
-    o.em2_force = clamp(target - fb0, S(0), f2);
+    o.em2_force = cannot ? f2 : clamp(target - fb0_low, S(0), f2);
     o.em2_torque = cfg_.r * o.em2_force / cfg_.R2;
-    const StopPrediction<S> p = predict(a_d, u, W, M, fb0, hold);
+    const StopPrediction<S> p = predict(a_d, u, W, M, fb0_low, hold);
     o.stop_distance = p.distance;
     o.stop_time = p.time;
-    o.stop_distance_from_onset = height_lost + p.distance;
+    o.strap_stretch = cfg_.stretch(profile_for(target, fb0_low, hold).f_final);
+    o.stop_distance_from_onset = height_lost + p.distance + o.strap_stretch;
     return o;
   }
 
@@ -408,22 +433,37 @@ class ArrestPlanner {
   const ArrestPlannerConfig<S>& config() const noexcept { return cfg_; }
 
   /// The ForceProfile the planner assumes for deceleration `a_d` [m/s^2], planning mass `mp`
-  /// [kg], present brake force `brake_force` [N] and remaining dead time `hold` [s]. @rt_safe
+  /// [kg], brake force the brake surely gives now `brake_force` [N] (the estimate times
+  /// brake_factor()) and remaining dead time `hold` [s]: the brake's capacity and rate count
+  /// at brake_factor() of the calibration's. @rt_safe
   ForceProfile<S> profile(S a_d, S mp, S brake_force, S hold) const noexcept {
     const S W = mp * cfg_.g;
     const S M = mp + cfg_.moving_mass;
     return profile_for(W + M * a_d, brake_force, hold);
   }
 
+  /// Predicted drop of the patient from now to the stop at deceleration `a_d` [m/s^2] (the
+  /// strap output's stopping distance plus the strap stretch of the force reached), for the
+  /// arguments of profile() and the downward speed `speed_down` [m/s]. @rt_safe
+  S drop_to_stop(S a_d, S speed_down, S mp, S brake_force, S hold) const noexcept {
+    const S W = mp * cfg_.g;
+    const S M = mp + cfg_.moving_mass;
+    return total(a_d, speed_down, W, M, brake_force, hold);
+  }
+
  private:
+  S total(S a, S u, S W, S M, S fb0, S hold) const noexcept {
+    const ForceProfile<S> p = profile_for(W + M * a, fb0, hold);
+    return predict_stop(u, W, M, p).distance + cfg_.stretch(p.f_final);
+  }
   ForceProfile<S> profile_for(S target, S fb0, S hold) const noexcept {
-    const S fb_max = cfg_.brake_force_max();
+    const S fb_max = cfg_.brake_factor() * cfg_.brake_force_max();
     const S f2 = cfg_.em2_force_max();
     const S reach = fb_max + f2;
     const S f_eff = target < reach ? target : reach;
     ForceProfile<S> p;
     p.hold_time = hold;
-    p.rate = cfg_.force_rate();
+    p.rate = cfg_.brake_factor() * cfg_.force_rate();
     p.f_final = f_eff;
     if (f_eff >= fb0) {
       const S now = fb0 + f2;
@@ -496,10 +536,10 @@ S arrest_distance_at(const ArrestPlannerConfig<S>& cfg, S mass, S u, S lost, S a
   const S mp = mass * (S(1) + cfg.mass_margin);
   const S M = mp + cfg.moving_mass;
   const S W = mp * cfg.g;
-  const S a_cap = (cfg.brake_force_max() + cfg.em2_force_max() - W) / M;
+  const S a_cap = (cfg.brake_factor() * cfg.brake_force_max() + cfg.em2_force_max() - W) / M;
   const S a_max = a_cap < cfg.a_absolute ? a_cap : cfg.a_absolute;
   const S aa = a < a_max ? a : a_max;
-  return lost + predict_stop(u, W, M, planner.profile(aa, mp, S(0), cfg.dead_time())).distance;
+  return lost + planner.drop_to_stop(aa, u, mp, S(0), cfg.dead_time());
 }
 }  // namespace detail
 /// @endcond
@@ -517,8 +557,8 @@ S max_arrestable_mass(const ArrestPlannerConfig<S>& cfg, S detection_speed,
   if (!(is_finite(u) && is_finite(lost) && is_finite(a_limit))) return S(0);
   const S k = S(1) + cfg.mass_margin;
   // Above this the full capacity (or the static hold) does not exceed the weight.
-  const S reach = cfg.brake_force_max() + cfg.em2_force_max();
-  const S hold = cfg.brake_hold_force();
+  const S reach = cfg.brake_factor() * cfg.brake_force_max() + cfg.em2_force_max();
+  const S hold = cfg.brake_factor() * cfg.brake_hold_force();
   S hi = (reach < hold ? reach : hold) / (cfg.g * k);
   S lo = S(0);
   const S tiny = hi * S(1e-6);
@@ -558,7 +598,7 @@ ArrestFeasibility<S> arrest_feasibility(const ArrestPlannerConfig<S>& cfg, S mas
   f.status = p.status;
   f.planning_mass = p.planning_mass;
   f.a_required = p.a_required;
-  f.holds = p.planning_mass * cfg.g <= cfg.brake_hold_force();
+  f.holds = p.planning_mass * cfg.g <= cfg.brake_factor() * cfg.brake_hold_force();
   f.distance_preferred =
       detail::arrest_distance_at(cfg, mass, u, height_lost_at_detection, cfg.a_preferred);
   f.distance_tolerable =

@@ -443,7 +443,10 @@ class FallArrest {
         o.em1_velocity = -em1_speed_;
         o.brake_torque_estimate = cal_.torque_at(predict(in, o.brake_angle, h));
         if (cfg_.em2_feedforward && (planned || !cfg_.law.max_force) && !invalid) {
-          const S ff = wanted - o.brake_torque_estimate;
+          // Planner: EM2 fills the gap to what the brake surely gives (its declared tolerance,
+          // as the plan assumes); the speed loop takes out the surplus of a stronger brake.
+          const S sure = planned ? planner_.config().brake_factor() : S(1);
+          const S ff = wanted - sure * o.brake_torque_estimate;
           o.em2_feedforward = ff > S(0) ? ff : S(0);
         }
         em2_loop(in.v0, o);

@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "dualmotor/core/scalar.hpp"
 #include "dualmotor/core/validation.hpp"
@@ -64,6 +65,9 @@ struct PredictiveFallDetectorConfig {
   S debounce_time = S(0.008);   ///< and at least this much counted time [s]
   S accel_cutoff = S(10);       ///< cutoff of the acceleration's low-pass [Hz]
   S onset_accel = S(0.5);       ///< downward acceleration that marks the onset [m/s^2]
+  S onset_decay = S(0.01);      ///< the highest recent height (peak hold) sinks at this speed:
+                                ///< height lost is counted from it too, so a dip before the
+                                ///< fall (a stumble) counts [m/s]
   S g = kGravity<S>;            ///< gravity [m/s^2]
 
   /// The paper's detector: the speed rule alone at 0.90 m/s.
@@ -94,6 +98,7 @@ struct PredictiveFallDetectorConfig {
     v.range(section, "debounce_time", debounce_time, 0.0, 1.0);
     v.range(section, "accel_cutoff", accel_cutoff, 0.0, 1e4, true, false);
     v.range(section, "onset_accel", onset_accel, 0.0, 100.0, true, false);
+    v.range(section, "onset_decay", onset_decay, 0.0, 10.0);
     v.range(section, "g", g, 0.0, 100.0, true, false);
   }
   /// Every invalid field.
@@ -143,6 +148,9 @@ struct PredictiveFallDetectorConfig {
       "cutoff of the acceleration's low-pass");
     v("onset_accel", &PredictiveFallDetectorConfig::onset_accel, "m/s^2",
       "downward acceleration that marks the onset");
+    v("onset_decay", &PredictiveFallDetectorConfig::onset_decay, "m/s",
+      "the highest recent height (peak hold) sinks at this speed: height lost is counted from it "
+      "too, so a dip before the fall (a stumble) counts");
     v("g", &PredictiveFallDetectorConfig::g, "m/s^2", "gravity");
   }
 };
@@ -190,7 +198,9 @@ struct FallDetectionResult {
 ///   with the signature set, `a <= -force_accel` and `v0 <= -force_speed`.
 /// Onset: while `a > -onset_accel` the onset candidate follows (x0, age 0); once the downward
 /// acceleration exceeds it, the candidate freezes and ages. At detection the onset is the
-/// candidate moved back by the filter's time constant (conservative for the budget).
+/// candidate moved back by the filter's time constant, or the peak hold of x0 (the highest
+/// recent height, sinking at onset_decay) when that is higher: a stumble's dip that slows down
+/// before the legs give way still counts (conservative for the budget).
 /// A non-finite speed resets every count and leaves the filter unchanged.
 template <typename S = double>
 class PredictiveFallDetector {
@@ -221,6 +231,7 @@ class PredictiveFallDetector {
     cand_v_ = S(0);
     cand_age_ = S(0);
     have_cand_ = false;
+    peak_x_ = S(0);
   }
 
   /// Processes one period of length `dt` [s]. @return the detection record. @rt_safe
@@ -245,6 +256,8 @@ class PredictiveFallDetector {
     have_prev_ = true;
     v_prev_ = in.v0;
     pred_speed_ = in.v0 + accel_ * cfg_.latency;
+    const S sunk = peak_x_ - cfg_.onset_decay * h;
+    peak_x_ = (!have_cand_ || in.x0 > sunk) ? in.x0 : sunk;
     // Onset candidate.
     if (!have_cand_ || accel_ > -cfg_.onset_accel) {
       cand_x_ = in.x0;
@@ -282,7 +295,7 @@ class PredictiveFallDetector {
       res_.predicted_speed = pred_speed_;
       const S tau = S(1) / (S(2) * kPi * cfg_.accel_cutoff);
       const S back = cand_v_ < S(0) ? -cand_v_ * tau : S(0);
-      res_.onset_height = cand_x_ + back;
+      res_.onset_height = cand_x_ + back > peak_x_ ? cand_x_ + back : peak_x_;
       res_.onset_age = cand_age_ + tau;
       const S lost = res_.onset_height - in.x0;
       res_.height_lost = lost > S(0) ? lost : S(0);
@@ -369,6 +382,56 @@ class PredictiveFallDetector {
   S cand_v_ = S(0);
   S cand_age_ = S(0);
   bool have_cand_ = false;
+  S peak_x_ = S(0);  // peak hold of x0 [m]
 };
+
+/// When a detector fires on a model fall: constant downward acceleration `accel` [m/s^2] from
+/// rest at the onset. What the interlock needs (arrest_feasibility at the detection).
+template <typename S = double>
+struct DetectionModel {
+  S time = S(0);         ///< onset -> first arrest command [s]
+  S speed = S(0);        ///< downward speed then, >= 0 [m/s]
+  S height_lost = S(0);  ///< height lost by then [m]
+};
+
+/// The detection of a constant-acceleration fall (`accel` > 0, downward) by the rules of `c`
+/// (the speed rule at `c.v_detect`, the predictive rule with the acceleration filter's lag
+/// `a (1 - exp(-t/tau))`; the strap-force rule is not counted: it can only fire earlier), then
+/// `debounce` [s] of counting and `delay` [s] more (control period, encoder sampling) before
+/// the first arrest command. @rt_safe
+template <typename S>
+DetectionModel<S> model_detection(const PredictiveFallDetectorConfig<S>& c, S accel, S debounce,
+                                  S delay) noexcept {
+  DetectionModel<S> d;
+  if (!(is_finite(accel) && accel > S(0))) {
+    d.time = d.speed = d.height_lost = std::numeric_limits<S>::infinity();
+    return d;
+  }
+  const S inf = std::numeric_limits<S>::infinity();
+  S t = c.speed_rule ? c.v_detect / accel : inf;
+  if (c.predictive_rule) {
+    const S tau = S(1) / (S(2) * S(3.14159265358979) * c.accel_cutoff);
+    auto pred = [&](S tt) { return accel * tt + accel * (S(1) - std::exp(-tt / tau)) * c.latency; };
+    // pred() is increasing: bisection for pred = v_predicted on [0, hi].
+    S lo = S(0), hi = c.v_predicted / accel;
+    for (int i = 0; i < 60; ++i) {
+      const S mid = S(0.5) * (lo + hi);
+      if (pred(mid) >= c.v_predicted) {
+        hi = mid;
+      } else {
+        lo = mid;
+      }
+    }
+    const S tl = c.v_low / accel;
+    const S tp = hi > tl ? hi : tl;
+    if (tp < t) t = tp;
+  }
+  const S extra = (is_finite(debounce) && debounce > S(0) ? debounce : S(0)) +
+                  (is_finite(delay) && delay > S(0) ? delay : S(0));
+  d.time = t + extra;
+  d.speed = accel * d.time;
+  d.height_lost = S(0.5) * accel * d.time * d.time;
+  return d;
+}
 
 }  // namespace dualmotor

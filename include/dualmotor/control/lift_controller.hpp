@@ -184,7 +184,10 @@ class LiftController {
 
     ModeInput<S> in = inputs(m, op, dt);
 
-    // 1. Safety: any cause latches and moves to Fault.
+    // 1. Safety: any cause latches and moves to Fault. During an arrest the downward EM2 speed
+    // the fall's own motion explains is not an overspeed (em2_fall_allowance()).
+    safety_.set_em2_fall_allowance(fsm_.mode() == Mode::kFallArrest ? em2_fall_allowance(m, in)
+                                                                    : S(0));
     safety_.step(m, dt);
     st.fault_present = safety_.current().active();
     st.power_loss_hazard =
@@ -241,18 +244,59 @@ class LiftController {
   /// The safety monitor (its limits, derived from the actuator).
   const SafetyMonitor<S>& safety() const noexcept { return safety_; }
 
+  /// The downward EM2 speed [rad/s] that a fall explains during FallArrest: gravity alone from
+  /// the detection, `u = 1.1 sqrt(v_det^2 + 2 g max(0, x_det - x0)) + 0.1 m/s` (energy: no
+  /// force but the weight pushes down; 10 % and 0.1 m/s for the encoders' noise and quantum),
+  /// as EM2 speed `(R2/r) u + (R2/R1) |w1|` (EM1 turning shifts the split between the lines).
+  /// EM2 faster than that is driven by something other than the fall (a runaway) and still
+  /// faults. @rt_safe
+  S em2_fall_allowance(const Measurements<S>& m, const ModeInput<S>& in) const noexcept {
+    const S v_det = status_.detection.speed;
+    const S drop = status_.detection.height - in.x0;
+    const S e = v_det * v_det + S(2) * model_.g * (drop > S(0) ? drop : S(0));
+    const S u = S(1.1) * std::sqrt(e > S(0) ? e : S(0)) + S(0.1);
+    const S w1 = is_finite(m.w1) ? std::abs(m.w1) : S(0);
+    const S w = model_.kin.R2 * u / model_.kin.r + model_.kin.R2 * w1 / model_.kin.R1;
+    return is_finite(w) ? w : S(0);
+  }
+
   /// The fall-arrest interlock for a patient of `mass` [kg] with this robot's brake, servo and
-  /// detector: can a fall be arrested within the planner's budget at <= the tolerable
-  /// deceleration? (Used by the SwitchToAssistance guard with ArrestLaw::kPlanner.)
+  /// detector: can every certified fall be arrested within the planner's budget at <= the
+  /// tolerable deceleration? The same physics as the planner (ArrestPlanner with the declared
+  /// brake tolerance, strap stiffness and mass margin), from the worst detection: falls of
+  /// constant mean acceleration from planner.fall_accel_min to g (9 points), each detected by
+  /// this detector's rules (model_detection(): thresholds, filter lag, debounce, then
+  /// planner.detection_delay), after a stumble's dip of planner.dip_allowance. Returns the
+  /// worst case (the first infeasible one, else the longest drop at the tolerable
+  /// deceleration). (Used by the SwitchToAssistance guard with ArrestLaw::kPlanner.)
   ArrestFeasibility<S> arrest_feasibility_for(S mass) const noexcept {
-    S v = cfg_.detector.v_detect;
-    if (cfg_.detector_kind == FallDetectorKind::kPredictive) {
-      const PredictiveFallDetectorConfig<S>& p = cfg_.predictive;
-      v = p.predictive_rule && p.v_low < p.v_detect ? p.v_low : p.v_detect;
+    PredictiveFallDetectorConfig<S> d = cfg_.predictive;
+    S debounce = d.debounce_time;
+    if (cfg_.detector_kind != FallDetectorKind::kPredictive) {
+      d = PredictiveFallDetectorConfig<S>::paper();
+      d.v_detect = cfg_.detector.v_detect;
+      debounce = cfg_.detector.debounce_time;
     }
-    // Height lost by detection: free fall from rest to the detection speed (the worst case).
-    const S lost = v * v / (S(2) * model_.g);
-    return arrest_feasibility(model_.planner, mass, v, lost);
+    const ArrestPlannerTuning<S>& t = cfg_.planner;
+    const int n = 9;
+    const S a_lo = t.fall_accel_min < model_.g ? t.fall_accel_min : model_.g;
+    ArrestFeasibility<S> worst{};
+    bool have = false;
+    for (int i = 0; i < n; ++i) {
+      const S a = a_lo + (model_.g - a_lo) * static_cast<S>(i) / static_cast<S>(n - 1);
+      const DetectionModel<S> det = model_detection(d, a, debounce, t.detection_delay);
+      const ArrestFeasibility<S> f =
+          arrest_feasibility(model_.planner, mass, det.speed, det.height_lost + t.dip_allowance);
+      // The worst: the first infeasible case, else the longest drop at the tolerable limit;
+      // the largest arrestable mass is the smallest over all cases.
+      const bool worse = !have || (worst.feasible && !f.feasible) ||
+                         (worst.feasible && f.distance_tolerable > worst.distance_tolerable);
+      const S mm = have && worst.max_mass < f.max_mass ? worst.max_mass : f.max_mass;
+      if (worse) worst = f;
+      worst.max_mass = mm;
+      have = true;
+    }
+    return worst;
   }
 
  private:

@@ -51,6 +51,15 @@ struct ArrestPlannerTuning {
   S a_tolerable = S(2);         ///< tolerable deceleration [m/s^2]
   S a_absolute = S(5);          ///< never plan more than this [m/s^2]
   int iterations = 40;          ///< bisection iterations per plan [-]
+  // What the robot is certified with and the falls it is certified for (the interlock's worst
+  // case; docs/fall_arrest.md "Margins").
+  S brake_tolerance = S(0.3);    ///< true brake torque within +-this of the calibration [-]
+  S strap_stiffness = S(4e4);    ///< strap + harness stiffness, 0 = rigid [N/m]
+  S fall_accel_min = S(3.0);     ///< slowest fall certified: mean downward acceleration from
+                                 ///< the onset to the detection [m/s^2]
+  S dip_allowance = S(0);        ///< height a stumble may lose before the fall proper [m]
+  S detection_delay = S(0.012);  ///< detector threshold -> first arrest command beyond the
+                                 ///< debounce: control period, encoder sampling, speed lag [s]
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
@@ -63,6 +72,11 @@ struct ArrestPlannerTuning {
     v.range(section, "a_tolerable", a_tolerable, a_preferred, 20.0);
     v.range(section, "a_absolute", a_absolute, a_tolerable, 50.0);
     v.range(section, "iterations", iterations, 1.0, 200.0);
+    v.range(section, "brake_tolerance", brake_tolerance, 0.0, 0.9, false, true);
+    v.range(section, "strap_stiffness", strap_stiffness, 0.0, 1e9);
+    v.range(section, "fall_accel_min", fall_accel_min, 0.0, 100.0, true, false);
+    v.range(section, "dip_allowance", dip_allowance, 0.0, budget);
+    v.range(section, "detection_delay", detection_delay, 0.0, 1.0);
   }
 
   /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
@@ -80,6 +94,17 @@ struct ArrestPlannerTuning {
     v("a_tolerable", &ArrestPlannerTuning::a_tolerable, "m/s^2", "tolerable deceleration");
     v("a_absolute", &ArrestPlannerTuning::a_absolute, "m/s^2", "never plan more than this");
     v("iterations", &ArrestPlannerTuning::iterations, "-", "bisection iterations per plan");
+    v("brake_tolerance", &ArrestPlannerTuning::brake_tolerance, "-",
+      "true brake torque within +-this of the calibration");
+    v("strap_stiffness", &ArrestPlannerTuning::strap_stiffness, "N/m",
+      "strap + harness stiffness, 0 = rigid");
+    v("fall_accel_min", &ArrestPlannerTuning::fall_accel_min, "m/s^2",
+      "slowest fall certified: mean downward acceleration from the onset to the detection");
+    v("dip_allowance", &ArrestPlannerTuning::dip_allowance, "m",
+      "height a stumble may lose before the fall proper");
+    v("detection_delay", &ArrestPlannerTuning::detection_delay, "s",
+      "detector threshold -> first arrest command beyond the debounce: control period, encoder "
+      "sampling, speed lag");
   }
 };
 
@@ -226,6 +251,8 @@ struct LiftModel {
     a.a_tolerable = t.a_tolerable;
     a.a_absolute = t.a_absolute;
     a.iterations = t.iterations;
+    a.brake_tolerance = t.brake_tolerance;
+    a.strap_stiffness = t.strap_stiffness;
     return md;
   }
 };

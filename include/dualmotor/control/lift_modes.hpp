@@ -230,6 +230,7 @@ class AssistanceMode {
     det_.reset();
     pred_.reset();
     det_rec_ = Detection{};
+    have_peak_ = false;
     force_.reset();
   }
   /// Entry with the strap force `strap_force` [N] taken over by EM2 open loop. (The last
@@ -245,6 +246,7 @@ class AssistanceMode {
     det_.reset();
     pred_.reset();
     det_rec_ = Detection{};
+    have_peak_ = false;
     force_.reset();
   }
 
@@ -320,13 +322,19 @@ class AssistanceMode {
       det_rec_.height_lost = r.height_lost;
       return true;
     }
+    // The paper's detector knows no onset: the height lost is counted from the peak hold of x0
+    // (the highest recent height, sinking at predictive.onset_decay), as the predictive
+    // detector does.
+    if (is_finite(in.x0)) {
+      const S sunk = peak_x_ - cfg_.predictive.onset_decay * in.h;
+      peak_x_ = (!have_peak_ || in.x0 > sunk) ? in.x0 : sunk;
+      have_peak_ = true;
+    }
     if (!det_.step(in.v0, in.x0, m.time, in.h)) return false;
     det_rec_.paper = det_.detection();
     det_rec_.rule = FallRule::kSpeed;
-    // The paper's detector knows no onset: assume the speed was gained in free fall from rest
-    // (the most height a fall can have lost by then).
-    const S v = det_rec_.paper.speed;
-    det_rec_.height_lost = v * v / (S(2) * kGravity<S>);
+    const S lost = peak_x_ - det_rec_.paper.height;
+    det_rec_.height_lost = lost > S(0) ? lost : S(0);
     return true;
   }
 
@@ -338,6 +346,8 @@ class AssistanceMode {
   FallDetector<S> det_{};
   PredictiveFallDetector<S> pred_{};
   Detection det_rec_{};
+  S peak_x_ = S(0);         // paper detector: peak hold of x0 [m]
+  bool have_peak_ = false;  // peak_x_ is set
   State st_{};
 };
 

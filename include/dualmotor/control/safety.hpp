@@ -248,6 +248,7 @@ class SafetyMonitor {
   void reset() noexcept {
     latched_ = SafetyFault{};
     current_ = SafetyFault{};
+    w2_fall_ = S(0);
     have_time_ = false;
     have_enc_ = false;
     last_time_ = 0;
@@ -282,6 +283,15 @@ class SafetyMonitor {
   S w1_limit() const noexcept { return w1_max_; }
   /// EM2 speed limit [rad/s].
   S w2_limit() const noexcept { return w2_max_; }
+  /// During a fall arrest only (set by the lift controller each period, 0 otherwise): the
+  /// downward EM2 speed magnitude [rad/s] that the fall's own motion explains. An EM2 speed in
+  /// the falling direction (`w2 < 0`) up to it is not an overspeed fault; beyond it, or upward
+  /// beyond w2_limit(), it is (docs/fall_arrest.md, "EM2 overspeed during an arrest"). @rt_safe
+  void set_em2_fall_allowance(S w2_down) noexcept {
+    w2_fall_ = (is_finite(w2_down) && w2_down > S(0)) ? w2_down : S(0);
+  }
+  /// The downward EM2 speed limit in use [rad/s]: max(w2_limit(), the fall allowance).
+  S w2_down_limit() const noexcept { return w2_fall_ > w2_max_ ? w2_fall_ : w2_max_; }
   /// Load-cell force limit [N].
   S force_limit() const noexcept { return force_max_; }
 
@@ -335,7 +345,10 @@ class SafetyMonitor {
                         tolerance_);
     }
     if (std::abs(m.w1) > w1_max_) return make(FaultCause::kEm1Overspeed, F::kW1, m.w1, w1_max_);
-    if (std::abs(m.w2) > w2_max_) return make(FaultCause::kEm2Overspeed, F::kW2, m.w2, w2_max_);
+    if (m.w2 > w2_max_) return make(FaultCause::kEm2Overspeed, F::kW2, m.w2, w2_max_);
+    if (-m.w2 > w2_down_limit()) {
+      return make(FaultCause::kEm2Overspeed, F::kW2, m.w2, w2_down_limit());
+    }
     if (m.force < -cfg_.force_margin) {
       return make(FaultCause::kForceLow, F::kForce, m.force, -cfg_.force_margin);
     }
@@ -374,6 +387,7 @@ class SafetyMonitor {
 
   SafetyConfig<S> cfg_;
   S w1_max_, w2_max_, force_max_;
+  S w2_fall_ = S(0);  // downward EM2 speed a fall arrest's own motion explains [rad/s]
   Tick max_jump_, tolerance_, max_age_;
   SafetyFault latched_{};
   SafetyFault current_{};

@@ -20,12 +20,16 @@ option(DUALMOTOR_BUILD_PYTHON "Build the Python extension module" OFF)
 option(DUALMOTOR_BUILD_DOCS "Add the 'docs' target (Doxygen)" ${DUALMOTOR_IS_TOP_LEVEL})
 option(DUALMOTOR_WERROR "Treat compiler warnings as errors" OFF)
 option(DUALMOTOR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DUALMOTOR_FUZZ "Build the libFuzzer harnesses in tests/fuzz (clang only; make fuzz)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 include(cmake/DualmotorWarnings.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+if(DUALMOTOR_FUZZ)
+  include(cmake/DualmotorFuzz.cmake)
+endif()
 
 # ---- the core library (header-centric; Eigen and the standard library only) ----
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/dualmotor/version.hpp @ONLY)
@@ -74,6 +78,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dualmotorConfig.cmake
 if(DUALMOTOR_BUILD_CLI OR DUALMOTOR_BUILD_EXAMPLES OR DUALMOTOR_BUILD_TESTS OR
    DUALMOTOR_BUILD_PYTHON OR DUALMOTOR_BUILD_BENCHMARKS)
   add_subdirectory(src)
+endif()
+if(DUALMOTOR_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(DUALMOTOR_BUILD_EXAMPLES)
   add_subdirectory(examples)

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 # Entry points. `make demo` and `make test` do all the set-up on a fresh Debian 12 machine.
 .PHONY: all setup configure build test demo docs bench stress asan format format-check tidy \
-        install-check noexcept clean firmware
+        install-check noexcept clean firmware fuzz fuzz-smoke coverage
 
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 PY := /usr/bin/python3
@@ -68,3 +68,17 @@ results: build
 ## Cortex-M4F firmware images (arm-none-eabi; installs the toolchain and QEMU when missing).
 firmware:
 	@bash scripts/firmware.sh
+
+## libFuzzer harnesses (clang, ASan + UBSan) in build/fuzz, each for FUZZ_SECONDS (default 180).
+FUZZ_SECONDS ?= 180
+fuzz:
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) bash scripts/fuzz.sh
+
+## A short run of every harness (15 s each; CI).
+fuzz-smoke:
+	@FUZZ_SECONDS=15 bash scripts/fuzz.sh
+
+## Line and branch coverage (gcovr) of include/dualmotor and src from the default test suite:
+## build/coverage/coverage.html and coverage.txt.
+coverage:
+	@bash scripts/coverage.sh

@@ -12,6 +12,8 @@ PACKAGES=(
   doxygen graphviz clang-format clang-tidy valgrind
   # Cortex-M4F firmware and its processor-in-the-loop test in QEMU (run by make test)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  # line and branch coverage (make coverage)
+  gcovr
   # the Monte-Carlo fall-safety campaign on Dask (python3 -m dualmotor.campaign)
   python3-distributed
 )

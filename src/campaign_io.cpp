@@ -14,12 +14,12 @@ const std::array<const char*, kCampaignColumnCount> kCampaignColumns = {
     "index", "set", "type", "mass", "onset_height", "contact_height", "unloading",
     "residual_support", "residual_tau", "onset_time", "fall_time", "move_speed", "move_size",
     "move_accel", "walk_speed", "brake_scale", "servo_delay", "servo_rate", "detect_scale",
-    "debounce", "load_cell_rate", "load_cell_noise", "encoder_rate", "noise_seed",
+    "debounce", "load_cell_rate", "load_cell_noise", "encoder_rate", "noise_seed", "mass_error",
     // CampaignOutcome
     "law", "detector", "physics_rate", "assisted", "detected", "detect_latency", "detect_speed",
     "drop_onset", "drop_onset_x0", "drop_detect", "peak_speed", "peak_decel", "mean_decel",
     "paper_decel", "stop_time", "peak_force", "contact", "kept", "fault", "plan_decel",
-    "plan_status", "sim_time"};
+    "plan_status", "sim_time", "lost_detect", "lost_estimate", "plan_drop"};
 
 std::string campaign_npy_header(std::size_t rows) {
   std::string d = "{'descr': [";
@@ -54,7 +54,11 @@ bool write_campaign_npy(const std::string& path, const std::vector<CampaignRecor
     // Little-endian doubles (x86-64, aarch64): the record is written as it is in memory.
     f.write(reinterpret_cast<const char*>(records.data()),
             static_cast<std::streamsize>(records.size() * sizeof(CampaignRecord)));
-    if (!f.good()) return false;
+    f.close();  // a full disk may fail only here
+    if (!f) {
+      std::remove(tmp.c_str());
+      return false;
+    }
   }
   return std::rename(tmp.c_str(), path.c_str()) == 0;
 }
@@ -107,6 +111,7 @@ std::string campaign_options_json(const CampaignOptions& o) {
   j["detect_scale"] = range(o.detect_scale);
   j["debounce"] = range(o.debounce);
   j["load_cell_noise"] = range(o.load_cell_noise);
+  j["mass_error"] = range(o.mass_error);
   j["load_cell_fast_fraction"] = o.load_cell_fast_fraction;
   j["encoder_fast_fraction"] = o.encoder_fast_fraction;
   return j.dump();  // nlohmann::json objects keep their keys sorted

@@ -206,6 +206,10 @@ LiftConfig<double> lift_config_for(const Scenario& s, const Identification& id,
 }
 
 TrialResult run_trial(const Scenario& s, const Identification& id, const TrialOptions& opt) {
+  // A within-range scenario may still need tens of GB of log or hours: refused before any
+  // allocation, with the estimate.
+  const std::string cost = scenario_cost_error(s);
+  if (!cost.empty()) throw std::invalid_argument(cost);
   const auto t0 = std::chrono::steady_clock::now();
   TrialResult r;
   r.scenario = s.name.data();

@@ -18,6 +18,7 @@
 
 #include "dualmotor/core/fields.hpp"
 #include "dualmotor/sim/scenario.hpp"
+#include "json_limits.hpp"
 
 namespace dualmotor::sim {
 
@@ -403,6 +404,11 @@ Robot prototype_robot() { return Robot{}; }
 
 RobotLoad parse_robot(const std::string& text, const std::string& origin, bool check) {
   RobotLoad r;
+  const std::string limits = detail::json_limits_error(text);
+  if (!limits.empty()) {
+    r.error = origin + ": " + limits;
+    return r;
+  }
   // The parser callback keeps the current key path (for messages) and finds duplicate keys.
   std::vector<std::string> path;
   std::vector<std::set<std::string>> keys;
@@ -539,15 +545,17 @@ RobotLoad parse_robot(const std::string& text, const std::string& origin, bool c
 }
 
 RobotLoad load_robot_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  std::string text;
+  const std::string err = detail::read_json_file(path, text);
+  if (!err.empty()) {
     RobotLoad r;
-    r.error = path + ": cannot open the robot file for reading";
+    r.error = path + ": " +
+              (err == "cannot open the file for reading"
+                   ? std::string("cannot open the robot file for reading")
+                   : err);
     return r;
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_robot(ss.str(), path);
+  return parse_robot(text, path);
 }
 
 std::string robot_to_json(const Robot& r) {

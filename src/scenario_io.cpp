@@ -3,13 +3,18 @@
 #include "dualmotor_sim/scenario_io.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
+#include "dualmotor/sim/recorder.hpp"
+#include "dualmotor/sim/runner.hpp"
 #include "embedded_scenarios.hpp"
+#include "json_limits.hpp"
 
 namespace dualmotor::sim {
 namespace {
@@ -251,15 +256,60 @@ bool parse_algorithm(const std::string& name, ForceAlgorithm& out) {
 
 ScenarioLoad parse_scenario(const std::string& text, const std::string& origin) {
   ScenarioLoad r;
+  const std::string limits = detail::json_limits_error(text);
+  if (!limits.empty()) {
+    r.error = origin + ": " + limits;
+    return r;
+  }
+  // The parser callback keeps the key path of the value being read (for messages) and finds
+  // duplicate keys, which nlohmann-json would otherwise resolve silently (the last one wins).
+  std::vector<std::string> path;
+  std::vector<std::set<std::string>> keys;
+  std::vector<std::string> dup;
+  auto joined = [&path]() {
+    std::string s;
+    for (const std::string& k : path) s = child(s, k.c_str());
+    return s;
+  };
+  const json::parser_callback_t cb = [&](int depth, json::parse_event_t ev, json& parsed) {
+    const auto d = static_cast<std::size_t>(depth);
+    if (ev == json::parse_event_t::object_start || ev == json::parse_event_t::array_start) {
+      keys.resize(d);
+      keys.emplace_back();
+    } else if (ev == json::parse_event_t::key) {
+      const std::string k = parsed.get<std::string>();
+      path.resize(d > 0 ? d - 1 : 0);
+      path.push_back(k);
+      if (d >= 1 && d <= keys.size() && !keys[d - 1].insert(k).second) {
+        dup.push_back(joined() + " appears twice (duplicate keys are not allowed)");
+      }
+    }
+    return true;
+  };
   json j;
   try {
-    j = json::parse(text);
+    j = json::parse(text, cb);
   } catch (const json::parse_error& ex) {
     std::string msg = ex.what();
     const auto p = msg.find("parse error");
     if (p != std::string::npos) msg = msg.substr(p);
     r.error =
         origin + ": invalid JSON at " + where(text, ex.byte > 0 ? ex.byte - 1 : 0) + ": " + msg;
+    return r;
+  } catch (const json::exception& ex) {
+    // 406: a number beyond the double range (1e400); anything else is reported the same way.
+    std::string msg = ex.what();
+    const auto p = msg.find("] ");
+    if (p != std::string::npos) msg = msg.substr(p + 2);
+    const std::string at = path.empty() ? std::string("a value") : joined();
+    r.error = origin + ": " + at +
+              (ex.id == 406 ? " is outside the double range [-1.79769e+308, 1.79769e+308]: "
+                            : ": invalid JSON: ") +
+              msg;
+    return r;
+  }
+  if (!dup.empty()) {
+    r.error = prefix_lines(origin, dup);
     return r;
   }
   Errors e;
@@ -376,6 +426,11 @@ ScenarioLoad parse_scenario(const std::string& text, const std::string& origin) 
     r.error = prefix_lines(origin, lines);
     return r;
   }
+  const std::string cost = scenario_cost_error(s);
+  if (!cost.empty()) {
+    r.error = origin + ": " + cost;
+    return r;
+  }
   Trajectory t;
   const TrajectoryBuild b = build_trajectory(s, t);
   if (!b.ok) {
@@ -388,21 +443,43 @@ ScenarioLoad parse_scenario(const std::string& text, const std::string& origin) 
   return r;
 }
 
+std::string scenario_cost_error(const Scenario& s) {
+  const double rows = std::ceil(s.sim.duration * s.sim.control_rate) + 1.0;
+  const double row_bytes = static_cast<double>((kColFixedCount + kRunColumnCount) * sizeof(double));
+  const double bytes = rows * row_bytes;
+  const double steps = s.sim.duration * s.sim.physics_rate;
+  std::string e;
+  char buf[320];
+  if (!(bytes <= kMaxLogBytes)) {
+    std::snprintf(buf, sizeof buf,
+                  "sim.duration = %g s at sim.control_rate = %g Hz: the log would need %.3g GB "
+                  "(%.3g rows of %.0f bytes), at most %.3g GB are allowed",
+                  s.sim.duration, s.sim.control_rate, bytes / 1e9, rows, row_bytes,
+                  kMaxLogBytes / 1e9);
+    e = buf;
+  }
+  if (!(steps <= kMaxPhysicsSteps)) {
+    std::snprintf(buf, sizeof buf,
+                  "sim.duration = %g s at sim.physics_rate = %g Hz: the run would take %.3g "
+                  "physics steps, at most %.3g are allowed",
+                  s.sim.duration, s.sim.physics_rate, steps, kMaxPhysicsSteps);
+    e += (e.empty() ? "" : "; ") + std::string(buf);
+  }
+  return e;
+}
+
 ScenarioLoad load_scenario_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  std::string text;
+  const std::string err = detail::read_json_file(path, text);
+  if (!err.empty()) {
     ScenarioLoad r;
-    r.error = path + ": cannot open the scenario file for reading";
+    r.error = path + ": " +
+              (err == "cannot open the file for reading"
+                   ? std::string("cannot open the scenario file for reading")
+                   : err);
     return r;
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) {
-    ScenarioLoad r;
-    r.error = path + ": read error";
-    return r;
-  }
-  return parse_scenario(ss.str(), path);
+  return parse_scenario(text, path);
 }
 
 std::vector<std::string> builtin_scenario_names() {

@@ -42,4 +42,14 @@ std::string scenario_to_json(const Scenario& s);
 /// "pid", "dob", "friction_offset_dob", or a paper letter "a".."e"); false when unknown.
 bool parse_algorithm(const std::string& name, ForceAlgorithm& out);
 
+/// Most memory a run's log may take [bytes] (the scenario is refused beyond it).
+inline constexpr double kMaxLogBytes = 2.0 * 1024 * 1024 * 1024;
+/// Most physics steps a run may take (about ten minutes of computing).
+inline constexpr double kMaxPhysicsSteps = 2e8;
+
+/// The resources a run of `s` needs: its log (one row per control period) and its physics
+/// steps. "" when both are within kMaxLogBytes and kMaxPhysicsSteps, else a message with the
+/// estimates and the fields to change (a within-range scenario may still need tens of GB).
+std::string scenario_cost_error(const Scenario& s);
+
 }  // namespace dualmotor::sim

@@ -35,10 +35,10 @@ struct ServoParams {
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
-    v.positive(section, "pulse_min_us", pulse_min_us);
-    v.range(section, "pulse_max_us", pulse_max_us, pulse_min_us, Validation::kInf, true, true,
+    v.range(section, "pulse_min_us", pulse_min_us, 0.0, 1e4, true, false);
+    v.range(section, "pulse_max_us", pulse_max_us, pulse_min_us, 1e4, true, false,
             "must exceed pulse_min_us");
-    v.positive(section, "angle_range", angle_range);
+    v.range(section, "angle_range", angle_range, 0.0, 6.2831853, true, false);
     v.range(section, "max_speed", max_speed, 0.0, 1000.0, true, false);
     v.range(section, "delay", delay, 0.0, 2.0);
   }
@@ -105,7 +105,7 @@ struct BrakeCalibration {
   }
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
-    v.positive(section, "k", k);
+    v.range(section, "k", k, 0.0, 1e4, true, false);
     v.range(section, "angle_open", angle_open, 0.0, angle_contact, false, true,
             "must lie in [0, angle_contact)");
     v.range(section, "angle_contact", angle_contact, angle_open, angle_max, true, true,

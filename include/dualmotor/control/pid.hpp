@@ -43,8 +43,8 @@ struct PidConfig {
     v.non_negative(section, "kd", kd);
     v.non_negative(section, "derivative_time_constant", derivative_time_constant,
                    "0 means unfiltered");
-    v.finite(section, "output_min", output_min);
-    v.range(section, "output_max", output_max, output_min, Validation::kInf, true, true,
+    v.range(section, "output_min", output_min, -1e7, 1e7);
+    v.range(section, "output_max", output_max, output_min, 1e7, true, false,
             "must be finite and > output_min");
     if (anti_windup == AntiWindup::kBackCalculation) {
       v.positive(section, "kb", kb, "required by back-calculation anti-windup");

@@ -181,14 +181,15 @@ struct SafetyConfig {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "speed_factor", speed_factor, 1.0, 10.0);
-    v.non_negative(section, "force_margin", force_margin);
+    // Every limit bounded (issue 13): an unbounded margin, age or jump switches its guard off.
+    v.range(section, "force_margin", force_margin, 0.0, 1000.0);
     v.range(section, "force_max_factor", force_max_factor, 1.0, 10.0);
-    v.positive(section, "dt_min", dt_min);
+    v.range(section, "dt_min", dt_min, 0.0, 0.1, true, false);
     v.range(section, "dt_max", dt_max, dt_min, 1.0, true, false, "must exceed dt_min");
-    v.range(section, "encoder_stale_periods", encoder_stale_periods, 1.0, 1e6);
-    v.positive(section, "load_cell_max_age", load_cell_max_age);
-    v.non_negative(section, "clock_tolerance", clock_tolerance);
-    v.range(section, "max_time_jump", max_time_jump, dt_max, Validation::kInf, false, true,
+    v.range(section, "encoder_stale_periods", encoder_stale_periods, 1.0, 250.0);
+    v.range(section, "load_cell_max_age", load_cell_max_age, 0.0, 2.0, true, false);
+    v.range(section, "clock_tolerance", clock_tolerance, 0.0, 1.0);
+    v.range(section, "max_time_jump", max_time_jump, dt_max, 10.0, false, false,
             "must be >= dt_max");
   }
   /// Every invalid field.

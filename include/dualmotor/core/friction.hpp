@@ -146,11 +146,11 @@ struct Stribeck {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.non_negative(section, "Fc", Fc);
-    v.range(section, "Fs", Fs, Fc, Validation::kInf, false, true, "must be >= Fc");
+    v.range(section, "Fs", Fs, Fc, Validation::kMaxMagnitude, false, false, "must be >= Fc");
     v.positive(section, "ws", ws);
     v.range(section, "delta", delta, 0.0, 10.0, true, false);
     v.non_negative(section, "b", b);
-    v.non_negative(section, "mu_load", mu_load);
+    v.range(section, "mu_load", mu_load, 0.0, 1.0);
   }
   /// Every invalid field, section "stribeck".
   Validation validate() const noexcept {
@@ -191,13 +191,13 @@ struct LuGreConfig {
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.positive(section, "Fc", Fc);
-    v.range(section, "Fs", Fs, Fc, Validation::kInf, false, true, "must be >= Fc");
+    v.range(section, "Fs", Fs, Fc, Validation::kMaxMagnitude, false, false, "must be >= Fc");
     v.positive(section, "ws", ws);
     v.range(section, "delta", delta, 0.0, 10.0, true, false);
     v.positive(section, "sigma0", sigma0);
     v.non_negative(section, "sigma1", sigma1);
     v.non_negative(section, "b", b);
-    v.non_negative(section, "mu_load", mu_load);
+    v.range(section, "mu_load", mu_load, 0.0, 1.0);
   }
   /// Every invalid field, section "lugre".
   Validation validate() const noexcept {

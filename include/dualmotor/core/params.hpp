@@ -44,16 +44,26 @@ struct MotorParams {
 
   /// Appends every invalid field (prefix `section`, e.g. "actuator.em1").
   void validate(Validation& v, const char* section) const noexcept {
-    v.positive(section, "inertia", inertia);
-    v.non_negative(section, "damping", damping);
-    v.positive(section, "torque_constant", torque_constant);
-    v.non_negative(section, "resistance", resistance);
-    v.positive(section, "supply_voltage", supply_voltage);
-    v.positive(section, "continuous_torque", continuous_torque);
-    v.range(section, "peak_torque", peak_torque, continuous_torque, Validation::kInf, false, true,
+    // Physically meaningful ranges (issue 13): wide enough for any lift motor, narrow enough
+    // that no derived speed, force or inertia overflows and no guard limit becomes unbounded.
+    v.range(section, "inertia", inertia, 0.0, 1.0, true, false);
+    v.range(section, "damping", damping, 0.0, 10.0);
+    v.range(section, "torque_constant", torque_constant, 1e-4, 100.0);
+    v.range(section, "resistance", resistance, 0.0, 1000.0);
+    v.range(section, "supply_voltage", supply_voltage, 0.0, 1000.0, true, false);
+    v.range(section, "continuous_torque", continuous_torque, 0.0, 1000.0, true, false);
+    v.range(section, "peak_torque", peak_torque, continuous_torque, 1000.0, false, false,
             "must be >= continuous_torque");
-    v.range(section, "gearbox_ratio", gearbox_ratio, 1.0, Validation::kInf, false, true);
-    v.non_negative(section, "gearbox_torque_limit", gearbox_torque_limit, "0 means no limit");
+    v.range(section, "gearbox_ratio", gearbox_ratio, 1.0, 1e4);
+    v.range(section, "gearbox_torque_limit", gearbox_torque_limit, 0.0, 1e5, false, false,
+            "0 means no limit");
+    // Derived: the no-load speed bounds the overspeed guard (1-10x of it); 20000 rad/s is
+    // 191000 rpm, beyond any motor of this size.
+    if (is_finite(supply_voltage) && is_finite(torque_constant) && torque_constant >= S(1e-4) &&
+        supply_voltage > S(0) && supply_voltage <= S(1000)) {
+      v.range(section, "supply_voltage", supply_voltage, 0.0, S(2e4) * torque_constant, true, false,
+              "the no-load speed supply_voltage / torque_constant must not exceed 2e4 rad/s");
+    }
   }
 
   /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
@@ -87,7 +97,7 @@ struct BrakeParams {
 
   /// Appends every invalid field.
   void validate(Validation& v, const char* section) const noexcept {
-    v.positive(section, "max_torque", max_torque);
+    v.range(section, "max_torque", max_torque, 0.0, 1e4, true, false);
     v.range(section, "static_ratio", static_ratio, 1.0, 3.0);
   }
 
@@ -125,11 +135,11 @@ struct ActuatorParams {
   /// Every invalid field, each naming the field, its value and the valid range.
   Validation validate() const noexcept {
     Validation v;
-    v.positive("actuator", "R1", R1);
-    v.positive("actuator", "R2", R2);
-    v.positive("actuator", "r", r);
-    v.non_negative("actuator", "output_mass", output_mass);
-    v.non_negative("actuator", "b0", b0);
+    v.range("actuator", "R1", R1, 0.0, 1e5, true, false);
+    v.range("actuator", "R2", R2, 0.0, 1e4, true, false);
+    v.range("actuator", "r", r, 0.0, 1.0, true, false);
+    v.range("actuator", "output_mass", output_mass, 0.0, 1000.0);
+    v.range("actuator", "b0", b0, 0.0, 1e5);
     v.range("actuator", "g", g, 0.0, 100.0, true, false);
     em1.validate(v, "actuator.em1");
     em2.validate(v, "actuator.em2");

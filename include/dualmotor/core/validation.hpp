@@ -181,23 +181,23 @@ class Validation {
                 lo_open, hi_open, note});
     }
   }
-  /// value > 0 and finite.
+  /// 0 < value <= kMaxMagnitude (finite).
   template <typename T>
   void positive(const char* section, const char* field, T value,
                 const char* note = nullptr) noexcept {
-    range(section, field, value, 0.0, kInf, true, true, note);
+    range(section, field, value, 0.0, kMaxMagnitude, true, false, note);
   }
-  /// value >= 0 and finite.
+  /// 0 <= value <= kMaxMagnitude (finite).
   template <typename T>
   void non_negative(const char* section, const char* field, T value,
                     const char* note = nullptr) noexcept {
-    range(section, field, value, 0.0, kInf, false, true, note);
+    range(section, field, value, 0.0, kMaxMagnitude, false, false, note);
   }
-  /// value finite.
+  /// |value| <= kMaxMagnitude (finite).
   template <typename T>
   void finite(const char* section, const char* field, T value,
               const char* note = nullptr) noexcept {
-    range(section, field, value, -kInf, kInf, true, true, note);
+    range(section, field, value, -kMaxMagnitude, kMaxMagnitude, false, false, note);
   }
   /// Appends every issue of `other`.
   void merge(const Validation& other) noexcept {
@@ -230,6 +230,11 @@ class Validation {
 
   /// Infinity, for open-ended ranges.
   static constexpr double kInf = std::numeric_limits<double>::infinity();
+  /// The bound of positive(), non_negative() and finite() (issue 13): no configured quantity of
+  /// this library reaches 1e9 in SI units, and a few of them multiplied stay far from the float
+  /// range, so that a field without a tighter physical range still cannot overflow a derived
+  /// quantity. Fields whose guard depends on them get a physical range of their own.
+  static constexpr double kMaxMagnitude = 1e9;
 
  private:
   std::array<Issue, kCapacity> issues_{};

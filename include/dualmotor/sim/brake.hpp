@@ -42,13 +42,13 @@ struct BrakeServoConfig {
     v.positive(section, "max_torque", max_torque);
     v.range(section, "static_ratio", static_ratio, 1.0, 3.0);
     v.finite(section, "contact_angle", contact_angle);
-    v.range(section, "full_angle", full_angle, contact_angle, Validation::kInf, true, true,
+    v.range(section, "full_angle", full_angle, contact_angle, 6.2831853, true, false,
             "must be > contact_angle");
     v.range(section, "preload_fraction", preload_fraction, 0.0, 1.0, false, true);
     v.range(section, "preload_span", preload_span, 0.0, 1.0, true, false);
     v.range(section, "progressive", progressive, 0.0, 10.0);
     v.finite(section, "angle_min", angle_min);
-    v.range(section, "angle_max", angle_max, angle_min, Validation::kInf, true, true,
+    v.range(section, "angle_max", angle_max, angle_min, 6.2831853, true, false,
             "must be > angle_min");
     v.positive(section, "rate_limit", rate_limit);
     v.range(section, "delay", delay, 0.0, 1.0);

@@ -52,8 +52,8 @@ struct LineFrictionConfig {
             "0 = plain LuGre");
     v.non_negative(section, "elastic_damping", elastic_damping);
     if (mu_load_static != 0.0) {
-      v.range(section, "mu_load_static", mu_load_static, static_cast<double>(lugre.mu_load),
-              Validation::kInf, false, true, "0, or >= mu_load");
+      v.range(section, "mu_load_static", mu_load_static, static_cast<double>(lugre.mu_load), 1.0,
+              false, false, "0, or in [mu_load, 1] N m/N");
       if (!(elastic_fraction > 0.0)) {
         v.range(section, "elastic_fraction", elastic_fraction, 0.0, 1.0, true, true,
                 "must be > 0 when mu_load_static is set");

@@ -84,6 +84,8 @@ dsim::CampaignOptions to_options(const py::dict& d) {
       o.debounce = to_range(k, v);
     } else if (k == "load_cell_noise") {
       o.load_cell_noise = to_range(k, v);
+    } else if (k == "mass_error") {
+      o.mass_error = to_range(k, v);
     } else if (k == "load_cell_fast_fraction") {
       o.load_cell_fast_fraction = v.cast<double>();
     } else if (k == "encoder_fast_fraction") {

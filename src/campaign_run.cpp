@@ -141,6 +141,7 @@ std::string CampaignOptions::validate() const {
   check_range(os, "detect_scale", detect_scale, 0.5, 2.0);
   check_range(os, "debounce", debounce, 0.0, 0.1);
   check_range(os, "load_cell_noise", load_cell_noise, 0.0, 50.0);
+  check_range(os, "mass_error", mass_error, -0.5, 0.5);
   if (!(load_cell_fast_fraction >= 0.0 && load_cell_fast_fraction <= 1.0)) {
     os << "load_cell_fast_fraction = " << load_cell_fast_fraction << " must lie in [0, 1]\n";
   }
@@ -250,6 +251,8 @@ CampaignSample make_campaign_sample(const CampaignOptions& opt, std::uint64_t in
     }
     s.onset_time = 1.5;
   }
+  // Drawn last: the other draws of a sample do not depend on it.
+  s.mass_error = rng.in(opt.mass_error);
   return s;
 }
 
@@ -271,7 +274,7 @@ Scenario campaign_scenario(const CampaignOptions& opt, const CampaignSample& s) 
   OperatorEvent e;
   e.time = 0.0;
   e.action = OperatorAction::kSetMass;
-  e.value = s.mass;
+  e.value = s.mass * (1.0 + s.mass_error);  // the weighing's result, not the truth
   sc.add_event(e);
   e.time = 0.2;
   e.action = OperatorAction::kAssist;
@@ -372,6 +375,11 @@ LiftConfig<double> sample_lift_config(const CampaignOptions& opt, const Scenario
 
 }  // namespace
 
+LiftConfig<double> campaign_lift_config(const CampaignOptions& opt, const CampaignSample& s,
+                                        const Identification& id) {
+  return sample_lift_config(opt, campaign_scenario(opt, s), s, id);
+}
+
 CampaignRecord run_campaign_sample(const CampaignOptions& opt, const CampaignSample& s,
                                    const Identification& id) {
   const Scenario sc = campaign_scenario(opt, s);
@@ -393,6 +401,7 @@ CampaignRecord run_campaign_sample(const CampaignOptions& opt, const CampaignSam
   o.mean_decel = kNaN;
   o.plan_decel = kNaN;
   o.plan_status = -1;
+  o.lost_detect = o.lost_estimate = o.plan_drop = kNaN;
   // One recorder row only: the campaign measures online (rows beyond it are dropped).
   auto run = std::make_unique<ScenarioRunner<double>>(sc, cfg, lift, 1);
   const bool falls = opt.set == CampaignSet::kFalls;
@@ -446,6 +455,8 @@ CampaignRecord run_campaign_sample(const CampaignOptions& opt, const CampaignSam
       low_enc = det_height;
       o.detect_speed = std::abs(st.detection.speed);
       o.detect_latency = det_time - s.onset_time;
+      if (started) o.lost_detect = onset_y - y;
+      o.lost_estimate = st.detection_height_lost;
       if (!falls) break;  // a false alarm: nothing more to measure
     }
     if (detected && !recovery) low_enc = std::min(low_enc, st.x0);
@@ -453,6 +464,7 @@ CampaignRecord run_campaign_sample(const CampaignOptions& opt, const CampaignSam
       planned = true;  // the first plan, made at the detection
       o.plan_decel = st.arrest_a_d;
       o.plan_status = static_cast<double>(static_cast<int>(st.arrest_status));
+      o.plan_drop = st.arrest_stop_distance;
     }
     if (!recovery && st.mode == Mode::kFallRecovery) {
       recovery = true;

@@ -196,3 +196,43 @@ TEST_CASE("the 2 kHz physics keeps stopping distances within 5 mm of the 10 kHz 
   }
   CHECK(worst > 0.0);  // the two rates really ran different physics
 }
+
+TEST_CASE(
+    "the interlock accepts just below its largest mass and that worst-case fall is kept; just "
+    "above it Assistance is refused",
+    "[campaign][interlock]") {
+  dsim::CampaignOptions opt;
+  opt.law = dsim::CampaignLaw::kPlanner;
+  opt.detector = dsim::CampaignDetector::kPredictive;
+  for (double delay : {0.05, 0.25}) {
+    // The declared worst case of the hardware: the brake 30 % weak, the weighing 4.5 % low.
+    dsim::CampaignSample s = free_fall(opt, 80.0);
+    s.servo_delay = delay;
+    s.servo_rate = 6.0;
+    s.brake_scale = 0.7;
+    s.mass_error = -0.045;
+    s.debounce = 0.016;
+    s.detect_scale = 1.1;
+    s.encoder_rate = 500.0;
+    const dualmotor::LiftController<double> ctl(dsim::campaign_lift_config(opt, s, ident()));
+    const double m_max = ctl.arrest_feasibility_for(200.0).max_mass;
+    INFO("servo delay " << delay << " s: largest arrestable (entered) mass " << m_max << " kg");
+    REQUIRE(m_max > 40.0);
+    for (double k : {0.97, 1.04}) {
+      s.mass = k * m_max / (1.0 + s.mass_error);  // the entered mass is k * m_max
+      const double entered = s.mass * (1.0 + s.mass_error);
+      const bool accepted = ctl.arrest_feasibility_for(entered).feasible;
+      const dsim::CampaignOutcome o = dsim::run_campaign_sample(opt, s, ident()).outcome;
+      INFO("mass " << s.mass << " kg (entered " << entered << "): accepted " << accepted
+                   << ", assisted " << o.assisted << ", drop " << o.drop_onset << " m, peak decel "
+                   << o.peak_decel << ", fault " << o.fault);
+      CHECK(accepted == (k < 1.0));
+      CHECK(o.assisted == (accepted ? 1 : 0));
+      if (accepted) {
+        CHECK(o.detected == 1);
+        CHECK(o.fault == 0);
+        CHECK(o.kept == 1);
+      }
+    }
+  }
+}

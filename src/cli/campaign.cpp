@@ -53,6 +53,7 @@ struct Args {
   std::string servo_delay = "0.02,0.40";
   std::string brake_scale = "0.7,1.3";
   std::string servo_rate = "5,11";
+  std::string mass_error = "-0.045,0.045";
   bool full_runs = false;
   bool json_out = false;
   bool quiet = false;
@@ -244,6 +245,7 @@ int run(const Args& a) {
     opt.servo_delay = parse_range("--servo-delay", a.servo_delay);
     opt.brake_scale = parse_range("--brake-scale", a.brake_scale);
     opt.servo_rate = parse_range("--servo-rate", a.servo_rate);
+    opt.mass_error = parse_range("--mass-error", a.mass_error);
   } catch (const BadInput& e) {
     bad(e.what());
   }
@@ -516,6 +518,9 @@ Runner add_campaign(CLI::App& app) {
   c->add_option("--brake-scale", args->brake_scale, "True brake capacity / nominal, MIN,MAX")
       ->capture_default_str();
   c->add_option("--servo-rate", args->servo_rate, "Servo slew rate range MIN,MAX [rad/s]")
+      ->capture_default_str();
+  c->add_option("--mass-error", args->mass_error,
+                "Weighing error range MIN,MAX (mass entered / true mass - 1)")
       ->capture_default_str();
   c->add_option("--threads", args->threads, "Worker threads (0: all cores)")->capture_default_str();
   c->add_option("--chunk", args->chunk, "Samples per chunk (one .npy file each)")

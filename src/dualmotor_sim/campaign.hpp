@@ -104,6 +104,8 @@ struct CampaignOptions {
   Range detect_scale{0.9, 1.1};          ///< detector speed thresholds / nominal [-]
   Range debounce{0.004, 0.016};          ///< detector debounce time [s]
   Range load_cell_noise{0.5, 5.0};       ///< load-cell noise sd [N]
+  Range mass_error{-0.045, 0.045};       ///< weighing error: mass entered / true mass - 1 [-]
+                                         ///< (within the planner's declared 5 % margin)
   double load_cell_fast_fraction = 0.5;  ///< share of samples with an 80 Hz load cell (else 10)
   double encoder_fast_fraction = 0.5;    ///< share of samples with 1 kHz encoders (else 500 Hz)
 
@@ -138,6 +140,7 @@ struct CampaignSample {
   double load_cell_noise = 0;   ///< [N]
   double encoder_rate = 0;      ///< [Hz]
   double noise_seed = 0;        ///< sensor-noise seed (< 2^53)
+  double mass_error = 0;        ///< weighing error: mass entered / true mass - 1 [-]
 };
 
 /// What a run measured. Distances are positive drops; NaN where not applicable.
@@ -164,6 +167,10 @@ struct CampaignOutcome {
   double plan_decel = 0;      ///< planner: deceleration planned at detection (NaN: paper)
   double plan_status = 0;     ///< planner: status code at detection (-1: paper)
   double sim_time = 0;        ///< simulated time of the run [s]
+  double lost_detect = 0;     ///< falls: patient CoM height lost from the onset to the detection
+                              ///< (truth) [m]
+  double lost_estimate = 0;   ///< falls: the controller's estimate of it (detection_height_lost)
+  double plan_drop = 0;       ///< planner: its predicted drop from the onset at detection [m]
 };
 
 /// A campaign record: the sample and its outcome, flat.
@@ -186,6 +193,11 @@ CampaignSample make_campaign_sample(const CampaignOptions& opt, std::uint64_t in
 
 /// The scenario of a sample (phases, events, rates, seed) for the options' set.
 Scenario campaign_scenario(const CampaignOptions& opt, const CampaignSample& s);
+
+/// The controller configuration a sample runs with (the identified prototype, the arm's law and
+/// detector, the sampled debounce and thresholds, the servo the robot is certified with).
+LiftConfig<double> campaign_lift_config(const CampaignOptions& opt, const CampaignSample& s,
+                                        const Identification& id);
 
 /// Runs one sample closed-loop. `id` is the identification the controller uses (compute it
 /// once, before starting threads: prototype_identification() is not thread-safe).

@@ -74,7 +74,8 @@ class CampaignSpec:
         law), ``budget`` [m], ``duration`` [s], ``early_stop``, ``informed_planner``, and the
         sampled ranges as ``(min, max)``: ``mass`` [kg], ``onset_height`` [m], ``unloading``
         [N], ``brake_scale``, ``servo_delay`` [s], ``servo_rate`` [rad/s], ``detect_scale``,
-        ``debounce`` [s], ``load_cell_noise`` [N]; ``load_cell_fast_fraction``,
+        ``debounce`` [s], ``load_cell_noise`` [N], ``mass_error`` (weighing error, entered /
+        true - 1); ``load_cell_fast_fraction``,
         ``encoder_fast_fraction``.
     """
 

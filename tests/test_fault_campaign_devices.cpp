@@ -369,6 +369,27 @@ TEST_CASE("fault campaign devices: 15 ESCON fault during a fall arrest is a know
   CHECK(r.out.time_to_safe <= 1.5 * kT);
   REQUIRE_FALSE(r.log.rows.empty());
   CHECK(r.log.rows.back().brake_torque > 0);
+  // The same fall with EM1 working, measured the same way (strap position from the first
+  // FallArrest period to its lowest): within the budget. The difference is EM1's doing.
+  DeviceRun base = d;
+  base.fault = InjectedFault::kNone;
+  const Ran b = run(base, nullptr, "15 baseline");
+  double x_detect = 0, x_low = 0;
+  bool seen = false;
+  for (const TrialRow& row : b.log.rows) {
+    if (!seen && row.mode == static_cast<int>(Mode::kFallArrest)) {
+      seen = true;
+      x_detect = x_low = row.x0;
+    }
+    if (seen) x_low = std::min(x_low, row.x0);
+  }
+  REQUIRE(seen);
+  std::printf(
+      "15: strap lost from the detection: %.3f m with EM1 working, %.3f m with the "
+      "ESCON faulted\n",
+      x_detect - x_low, r.out.height_lost);
+  CHECK(x_detect - x_low < e.max_height_lost);
+  CHECK(r.out.height_lost > x_detect - x_low + 0.1);
 }
 
 // ---- case 16: ESCON set value stuck at 0 % / 100 % ------------------------------------------

@@ -2,10 +2,12 @@
 // The `dualmotor` command-line program.
 #include <unistd.h>
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -16,6 +18,7 @@
 #include <dualmotor/dualmotor.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/strict_numbers.hpp"
 #include "dualmotor_sim/experiments.hpp"
 #include "dualmotor_sim/identification.hpp"
 #include "dualmotor_sim/robot_io.hpp"
@@ -108,6 +111,18 @@ void make_dir(const std::string& d) {
   std::error_code ec;
   std::filesystem::create_directories(d, ec);
   if (ec) throw InputError("--out " + d + ": cannot create the directory (" + ec.message() + ")");
+  // Unwritable outputs are found before a long run starts, not after it: write, flush and
+  // remove a probe file (a full disk fails the flush).
+  const std::string probe = d + "/.dualmotor-write-probe";
+  std::FILE* f = std::fopen(probe.c_str(), "w");
+  const bool wrote = f != nullptr && std::fputc('x', f) != EOF && std::fflush(f) == 0;
+  const int err = errno;
+  const bool closed = f != nullptr && std::fclose(f) == 0;
+  std::remove(probe.c_str());
+  if (!wrote || !closed) {
+    throw InputError("--out " + d + ": cannot write into the directory (" + std::strerror(err) +
+                     ")");
+  }
 }
 
 dsim::Scenario load_scenario(const std::string& spec) {
@@ -304,6 +319,8 @@ int cmd_trial(const std::string& spec, double mass, const std::string& algo, lon
     v.format(buf, sizeof buf);
     throw InputError(std::string("invalid scenario after the command-line overrides:\n") + buf);
   }
+  const std::string cost = dsim::scenario_cost_error(s);
+  if (!cost.empty()) throw InputError(cost);
   make_dir(out);
   const dsim::Identification& id = identification(as_json);
   dsim::TrialOptions opt;
@@ -315,10 +332,11 @@ int cmd_trial(const std::string& spec, double mass, const std::string& algo, lon
   prog(1.0);
   const json j = trial_json(r);
   if (!out.empty()) {
-    std::FILE* f = std::fopen((out + "/summary.json").c_str(), "w");
-    if (f == nullptr) throw InputError(out + "/summary.json: cannot write");
-    std::fprintf(f, "%s\n", j.dump(2).c_str());
-    std::fclose(f);
+    const std::string path = out + "/summary.json";
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    if (f == nullptr) throw InputError(path + ": cannot write");
+    const bool wrote = std::fprintf(f, "%s\n", j.dump(2).c_str()) >= 0;
+    if (std::fclose(f) != 0 || !wrote) throw std::runtime_error(path + ": write error");
   }
   if (as_json) {
     std::printf("%s\n", j.dump(2).c_str());
@@ -468,7 +486,7 @@ int cmd_fall(const std::string& out, bool as_json) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run_cli(int argc, char** argv) {
   CLI::App app{"dualmotor: control and simulation of a dual-motor patient lift"};
   app.set_version_flag("--version", std::string(dualmotor::kVersion));
   app.require_subcommand(1);
@@ -531,6 +549,7 @@ int main(int argc, char** argv) {
   try {
     if (!robot_file.empty()) {
       const dsim::RobotLoad l = dsim::load_robot_file(robot_file);
+  dualmotor::cli::strict_numbers(app);  // no NaN, inf or saturated integer gets through
       if (!l.ok) throw InputError(l.error);
       g_robot = l.robot;
     }
@@ -558,4 +577,15 @@ int main(int argc, char** argv) {
     return 3;
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  const int rc = run_cli(argc, argv);
+  // Standard output is an output like any other (--json > /dev/full must not succeed).
+  if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+    std::fprintf(stderr, "dualmotor: error: cannot write to standard output (%s)\n",
+                 std::strerror(errno));
+    return rc != 0 ? rc : 1;
+  }
+  return rc;
 }

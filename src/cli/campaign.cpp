@@ -126,7 +126,8 @@ void write_text_atomic(const std::string& path, const std::string& text) {
   {
     std::ofstream f(tmp, std::ios::trunc);
     f << text;
-    if (!f.good()) throw std::runtime_error(tmp + ": cannot write");
+    f.close();  // a full disk may fail only here
+    if (!f) throw std::runtime_error(tmp + ": cannot write");
   }
   std::filesystem::rename(tmp, path);
 }

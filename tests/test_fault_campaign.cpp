@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include <dualmotor/control/config_checksum.hpp>
 #include <dualmotor/control/lift_controller.hpp>
 #include <dualmotor/control/lift_task.hpp>
 #include <dualmotor/loop.hpp>
@@ -79,12 +80,15 @@ class Rig final : private dualmotor::OperatorSource<S> {
     S value;
   };
 
-  Rig(const sim::Scenario& s, const LiftConfig<S>& lift, const sim::SimConfig& sc)
+  // `checksum` >= 0: the controller is built with that released configuration checksum.
+  Rig(const sim::Scenario& s, const LiftConfig<S>& lift, const sim::SimConfig& sc,
+      long long checksum = -1)
       : sc_(s),
         act_(sc),
         tap_(act_),
         clock_(act_),
-        ctrl_(lift),
+        ctrl_(checksum < 0 ? LiftController<S>(lift)
+                           : LiftController<S>(lift, static_cast<std::uint32_t>(checksum))),
         task_(ctrl_, this),
         loop_(tap_, clock_, loop_cfg(s)) {
     for (std::size_t i = 0; i < s.event_count; ++i) {
@@ -132,6 +136,9 @@ class Rig final : private dualmotor::OperatorSource<S> {
     while (act_.time() < t_end - 1e-9) {
       const double t = act_.time();
       if (hook) hook(t);
+      if (inject_on_arrest_ && !injected_ && ctrl_.status().mode == Mode::kFallArrest) {
+        inject_at_ = t;
+      }
       if (inject_at_ >= 0 && !injected_ && t >= inject_at_) {
         trace.inject(t);
         injected_ = true;
@@ -144,7 +151,8 @@ class Rig final : private dualmotor::OperatorSource<S> {
                           std::isfinite(double(c.em2_torque)) &&
                           std::isfinite(double(c.brake_angle));
       const bool safe = dualmotor::test::is_safe_command(c, ctrl_.config());
-      trace.period(t, safe, finite, tr.x0, tr.v0);
+      // Height from the strap (what the lift let go), deceleration from the patient's body.
+      trace.period(t, safe, finite, tr.x0, tr.patient_yd);
       ++modes_[static_cast<int>(ctrl_.status().mode)];
       if (observe) observe(t, c);
     }
@@ -152,6 +160,8 @@ class Rig final : private dualmotor::OperatorSource<S> {
 
   // The injection instant [s] (the trace's reference).
   void inject_at(double t) { inject_at_ = t; }
+  // The trace's reference is the first period in FallArrest (the detection).
+  void inject_on_arrest() { inject_on_arrest_ = true; }
   bool visited(Mode m) const { return modes_[static_cast<int>(m)] > 0; }
 
   FaultOutcome outcome() const { return trace.outcome(ctrl_.status()); }
@@ -195,6 +205,7 @@ class Rig final : private dualmotor::OperatorSource<S> {
   std::size_t next_req_ = 0, next_jog_ = 0;
   S jog_ = S(0);
   double inject_at_ = -1;
+  bool inject_on_arrest_ = false;
   bool injected_ = false;
   long modes_[dualmotor::kModeCount] = {};
 };
@@ -228,17 +239,31 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
 
+// Derived bounds used below (from the configuration, not from the runs).
+namespace {
+double period_of(const Setup& s) { return 1.0 / s.scenario.sim.control_rate; }
+double cell_period(const Setup& s) { return 1.0 / s.sim.load_cell.sample_rate; }
+// A stand-to-sit at peak speed `v` [m/s] (minimum jerk: peak = 1.875 height / duration).
+Setup fast_sit_down(double v) {
+  Setup s = setup("stand_to_sit");
+  sim::Phase& p = s.scenario.phases[1];
+  REQUIRE(p.kind == sim::PhaseKind::kStandToSit);
+  p.duration = 1.875 * p.height / v;
+  REQUIRE(sim::make_sim_config(s.scenario, sim::prototype_sim_config(), s.sim));
+  return s;
+}
+}  // namespace
+
 // ---------------------------------------------------------------------------------------------
-// 01: a non-finite load-cell value.
-TEST_CASE("01 load cell NaN: safe state, the value never reaches a command", "[fault]") {
-  FaultCase c{
-      "01 load cell NaN", "load cell reads NaN from t = 3.0 s, mid-assistance (sit-to-stand)", {}};
-  c.expect.end_mode = Mode::kFault;
-  c.expect.cause = FaultCause::kNonFinite;
-  c.expect.max_time_to_safe = 0.02;
-  c.expect.max_height_lost = 0.03;
-  c.expect.safe_held_to_end = true;
+TEST_CASE("01 load cell NaN: dropped, N in a row -> safe state; never in a command", "[fault]") {
   Setup s = setup("sit_to_stand");
+  const int n = s.lift.safety.force_nonfinite_samples;
+  FaultCase c{"01 load cell NaN", "load cell reads NaN from t = 3.0 s, mid sit-to-stand", {}};
+  c.expect.cause = FaultCause::kNonFinite;
+  // n samples of the load cell, plus the period that sees the n-th.
+  c.expect.max_time_to_safe = n * cell_period(s) + period_of(s) + 1e-6;
+  c.expect.max_height_lost = 0.02;
+  c.expect.safe_held_to_end = true;
   Rig<double> rig(s.scenario, s.lift, s.sim);
   rig.inject_at(3.0);
   rig.tap().edit = [](double t, Measurements<double>& m) {
@@ -249,4 +274,566 @@ TEST_CASE("01 load cell NaN: safe state, the value never reaches a command", "[f
   FaultOutcome o = rig.outcome();
   CHECK(o.fault.field == dualmotor::MeasurementField::kForce);
   conclude(c, o);
+}
+
+TEST_CASE("01 load cell NaN: one bad sample is dropped, no fault, no NaN command", "[fault]") {
+  Setup s = setup("sit_to_stand");
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  const double t0 = 3.0, t1 = 3.0 + cell_period(s);  // exactly one conversion
+  rig.tap().edit = [&](double t, Measurements<double>& m) {
+    if (t >= t0 && t < t1) m.force = kNaN;
+  };
+  bool finite = true;
+  rig.observe = [&](double, const Command<double>& cmd) {
+    finite = finite && std::isfinite(cmd.em2_torque) && std::isfinite(cmd.em1_velocity);
+  };
+  rig.run_until(5.0);
+  CHECK(finite);
+  CHECK(rig.controller().status().mode == Mode::kAssistance);
+  CHECK(rig.controller().status().fault.cause == FaultCause::kNone);
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("02 load cell stale: safe state in Assistance and in Transfer", "[fault]") {
+  Setup s = setup("sit_to_stand");
+  FaultCase c{"02 load cell stale",
+              "load cell stops converting at t = 3.0 s, mid sit-to-stand (Assistance)",
+              {}};
+  c.expect.cause = FaultCause::kLoadCellStale;
+  c.expect.limit =
+      within(s.lift.safety.load_cell_max_age - 1e-6, s.lift.safety.load_cell_max_age + 1e-6);
+  // The last sample can be one conversion old at the freeze; then the age limit, one period.
+  c.expect.max_time_to_safe =
+      s.lift.safety.load_cell_max_age + cell_period(s) + 2 * period_of(s) + 1e-6;
+  c.expect.max_height_lost = 0.05;
+  c.expect.safe_held_to_end = true;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_at(3.0);
+  rig.run_until(6.0, [&](double t) {
+    if (t >= 3.0) rig.actuator().freeze_sensor(sim::SensorId::kLoadCell, true);
+  });
+  conclude(c, rig.outcome());
+
+  // Transfer (decided: hold, see docs/reliability.md): same cause, the lift stops and holds.
+  Setup tr = setup("transfer_lift");
+  FaultCase d{"02 load cell stale (transfer)", "load cell frozen at t = 4.0 s while lifting", {}};
+  d.expect.end_mode = Mode::kFault;
+  d.expect.cause = FaultCause::kLoadCellStale;
+  d.expect.max_time_to_safe = c.expect.max_time_to_safe;
+  // Lifting at transfer_speed until the safe command: at most that far up.
+  d.expect.max_rise = tr.lift.transfer_speed * (d.expect.max_time_to_safe + 0.1);
+  d.expect.safe_held_to_end = true;
+  Rig<double> r2(tr.scenario, tr.lift, tr.sim);
+  r2.inject_at(4.0);
+  r2.run_until(7.0, [&](double t) {
+    if (t >= 4.0) r2.actuator().freeze_sensor(sim::SensorId::kLoadCell, true);
+  });
+  const FaultOutcome o2 = r2.outcome();
+  INFO(dualmotor::test::describe(d, o2));
+  CHECK(dualmotor::test::check(d, o2).empty());
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("03 load cell saturated: no upward motion (safe hold)", "[fault]") {
+  Setup s = setup("transfer_lift");
+  const double full = s.sim.load_cell.range;
+  FaultCase c{"03 load cell saturated",
+              "load cell pinned at its full scale (+5000 N) from t = 4.0 s while lifting",
+              {}};
+  c.expect.cause = FaultCause::kForceHigh;
+  c.expect.value = within(full - 1e-3, full + 1e-3);
+  c.expect.max_time_to_safe = 2 * period_of(s) + 1e-6;
+  c.expect.max_rise = s.lift.transfer_speed * 0.1;  // the lift's own stop, no further rise
+  c.expect.max_height_lost = 0.005;
+  c.expect.safe_held_to_end = true;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_at(4.0);
+  rig.tap().edit = [&](double t, Measurements<double>& m) {
+    if (t >= 4.0) m.force = full;
+  };
+  rig.run_until(12.0);
+  conclude(c, rig.outcome());
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("04 strap slack in Assistance: stop and brake, no upward wind-up", "[fault]") {
+  Setup s = setup("sit_to_stand");
+  FaultCase c{"04 strap slack mid-lift",
+              "load cell reads 2 N (strap slack) from t = 4.5 s, standing, 200 N set-point",
+              {}};
+  c.expect.cause = FaultCause::kStrapSlack;
+  c.expect.max_time_to_safe = s.lift.safety.slack_time + cell_period(s) + 2 * period_of(s);
+  c.expect.max_rise = 0.01;
+  // EM2's torque goes to 0 at once while the servo closes (20 ms delay + travel): the standing
+  // patient's legs carry the load; 2 cm of strap paid out is the bound.
+  c.expect.max_height_lost = 0.02;
+  c.expect.safe_held_to_end = true;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_at(4.5);
+  rig.tap().edit = [](double t, Measurements<double>& m) {
+    if (t >= 4.5) m.force = 2.0;
+  };
+  rig.run_until(6.0);
+  conclude(c, rig.outcome());
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("05 overload 1.25x and 1.5x the rating: no lift, static hold", "[fault]") {
+  for (const double factor : {1.25, 1.5}) {
+    Setup s = setup("transfer_lift");
+    const double rating = s.lift.fsm.mass_max;  // the transfer requirement, 272 kg
+    s.scenario.patient.mass = factor * rating;
+    REQUIRE(sim::make_sim_config(s.scenario, sim::prototype_sim_config(), s.sim));
+    const std::string name = factor < 1.3 ? "05 overload 1.25x" : "05 overload 1.5x";
+    const std::string what = "patient of " + std::to_string(int(factor * rating)) +
+                             " kg on the bed, operator lifts at 0.04 m/s";
+    FaultCase c{name.c_str(), what.c_str(), {}};
+    // EM1 slows under the overload before the strap reaches overload_factor x the rating: the
+    // tracking check holds the lift (static hold), the reset lets the operator lower.
+    c.expect.end_mode = Mode::kTransfer;
+    c.expect.cause = FaultCause::kNone;
+    c.expect.max_height_lost = 0.005;
+    Rig<double> rig(s.scenario, s.lift, s.sim);
+    rig.inject_at(0.5);  // the operator's lift command
+    double max_patient_rise = 0.0, y_hold = 0.0;
+    bool refused = false;
+    // The patient rests on the bed, compressed into it by its weight: leaving the bed is rising
+    // above the contact height.
+    const double y0 = s.sim.plant.patient.contact_height;
+    rig.observe = [&](double, const Command<double>&) {
+      max_patient_rise = std::max(max_patient_rise, rig.actuator().plant().patient().y() - y0);
+      refused = refused || (rig.controller().status().saturation & dualmotor::kSatOverload) != 0;
+    };
+    rig.run_until(10.0);
+    y_hold = rig.actuator().plant().patient().y();
+    const dualmotor::SafetyFault held = rig.controller().status().fault;
+    const bool was_fault = rig.controller().status().mode == Mode::kFault;
+    const double t_safe = rig.trace.outcome(rig.controller().status()).time_to_safe;
+    rig.at(10.5, Request::kReset);
+    CHECK((refused || held.cause == FaultCause::kEm1Tracking));
+    CHECK(max_patient_rise < 0.005);  // the patient never left the bed (5 mm above it at most)
+    // Lowering stays allowed (the schedule lowers from t = 11 s): the strap pays out.
+    rig.run_until(14.0);
+    const double x_end = rig.actuator().plant().x0();
+    CHECK(rig.controller().status().mode == Mode::kTransfer);
+    CHECK(std::isfinite(x_end));
+    CHECK(rig.controller().status().v0 < -0.5 * s.lift.transfer_speed);
+    (void)y_hold;
+    FaultOutcome o = rig.outcome();
+    o.note = std::string(was_fault ? "held by " : "upward refused, ") +
+             (was_fault ? dualmotor::to_string(held.cause) : "overload") + " after " +
+             dualmotor::test::detail::fixed(t_safe, 2, " s") + ", patient above the bed " +
+             dualmotor::test::detail::fixed(max_patient_rise * 1000, 1, " mm") + "; reset, lowered";
+    conclude(c, o);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("06 one-sample encoder spike: rejected, no false fall, no velocity kick", "[fault]") {
+  Setup s = setup("walking");
+  FaultCase c{"06 encoder spike",
+              "one EM2 encoder sample at t = 4.0 s jumps by -0.9 m/s (output) in speed and "
+              "position, walking in Assistance",
+              {}};
+  c.expect.end_mode = Mode::kAssistance;
+  c.expect.cause = FaultCause::kNone;
+  c.expect.never_safe = true;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  const double k = s.lift.actuator.R2 / s.lift.actuator.r;  // output m/s -> w2 rad/s
+  dualmotor::Tick spike_stamp = dualmotor::kNoStamp;
+  rig.inject_at(4.0);
+  rig.tap().edit = [&](double t, Measurements<double>& m) {
+    if (t >= 4.0 && spike_stamp == dualmotor::kNoStamp) spike_stamp = m.encoder_stamp;
+    if (m.encoder_stamp == spike_stamp) {
+      m.w2 -= 0.9 * k;
+      m.theta2 -= 0.9 * k * 0.004;
+    }
+  };
+  double max_v0_error = 0.0;
+  rig.observe = [&](double, const Command<double>&) {
+    dualmotor::ActuatorTruth tr;
+    rig.actuator().truth(tr);
+    max_v0_error = std::max(max_v0_error, std::abs(double(rig.controller().status().v0) - tr.v0));
+  };
+  rig.run_until(6.0);
+  FaultOutcome o = rig.outcome();
+  o.note = "largest controller v0 error " + dualmotor::test::detail::fixed(max_v0_error, 3, " m/s");
+  CHECK(rig.controller().status().fall_phase == dualmotor::FallPhase::kIdle);
+  CHECK(max_v0_error < 0.1);  // the spike never reached the controller's speed
+  conclude(c, o);
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("07 encoder disagreement: position vs the driver's speed -> safe state", "[fault]") {
+  Setup s = setup("transfer_lift");
+  FaultCase c{"07 encoders disagree",
+              "EM1 encoder position stops counting (slipping coupling) at t = 3.0 s while "
+              "its driver's speed estimate goes on, lifting",
+              {}};
+  c.expect.cause = FaultCause::kEncoderMismatch;
+  c.expect.max_time_to_safe = (s.lift.safety.mismatch_periods + 2) * period_of(s);
+  c.expect.max_height_lost = 0.005;
+  c.expect.max_rise = s.lift.transfer_speed * (c.expect.max_time_to_safe + 0.1);
+  c.expect.safe_held_to_end = true;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  double frozen = kNaN;
+  rig.inject_at(3.0);
+  rig.tap().edit = [&](double t, Measurements<double>& m) {
+    if (t < 3.0) return;
+    if (std::isnan(frozen)) frozen = m.theta1;
+    m.theta1 = frozen;
+  };
+  rig.run_until(5.0);
+  FaultOutcome o = rig.outcome();
+  CHECK(o.fault.field == dualmotor::MeasurementField::kTheta1);
+  conclude(c, o);
+
+  // The other direction: EM2's driver reports a speed 100 rad/s off while walking.
+  Setup w = setup("walking");
+  Rig<double> r2(w.scenario, w.lift, w.sim);
+  r2.inject_at(4.0);
+  r2.tap().edit = [](double t, Measurements<double>& m) {
+    if (t >= 4.0) m.w2 += 100.0;
+  };
+  r2.run_until(5.0);
+  CHECK(r2.controller().status().fault.cause == FaultCause::kEncoderMismatch);
+  CHECK(r2.controller().status().fault.field == dualmotor::MeasurementField::kTheta2);
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("09 real fall: arrested within the budget", "[fault]") {
+  Setup s = setup("fall");
+  FaultCase c{"09 real fall",
+              "legs give way at t = 6.17 s in Assistance (70 kg, 1 m/s^2 law); figures from "
+              "the detection",
+              {}};
+  c.expect.end_mode = Mode::kTransfer;  // arrest, recovery, back to Transfer
+  c.expect.cause = FaultCause::kNone;
+  // SPEC §8 asks 0.40 m at <= 1 m/s^2 (2 tolerable) from the detection. The prototype's law
+  // (issue 14's) achieves 0.405 m and a 2.8 m/s^2 peak (20 ms mean of the body): these bounds
+  // are that achievement with 5 % / 10 % margin, a regression guard, not the requirement
+  // (docs/reliability.md states the miss).
+  c.expect.max_height_lost = 0.425;
+  c.expect.max_peak_decel = 3.1;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_on_arrest();
+  rig.run_until(s.scenario.sim.duration + 8.0);
+  CHECK(rig.visited(Mode::kFallArrest));
+  CHECK(rig.visited(Mode::kFallRecovery));
+  FaultOutcome o = rig.outcome();
+  o.note =
+      "detected " +
+      dualmotor::test::detail::fixed(rig.controller().status().detection_height_lost, 3, " m") +
+      " below the onset";
+  conclude(c, o);
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("10 fast sit-down at 0.5 m/s: no false fall", "[fault]") {
+  Setup s = fast_sit_down(0.5);
+  FaultCase c{"10 fast sit-down",
+              "stand-to-sit 0.40 m at 0.5 m/s peak, in Assistance (injected: the motion)",
+              {}};
+  c.expect.end_mode = Mode::kAssistance;
+  c.expect.cause = FaultCause::kNone;
+  c.expect.never_safe = true;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_at(s.scenario.phase_start(1));
+  double peak = 0.0;
+  rig.observe = [&](double, const Command<double>&) {
+    peak = std::max(peak, -rig.actuator().plant().patient().yd());
+  };
+  rig.run_until(s.scenario.sim.duration);
+  CHECK(peak > 0.49);
+  CHECK(!rig.visited(Mode::kFallArrest));
+  FaultOutcome o = rig.outcome();
+  o.note = "peak descent " + dualmotor::test::detail::fixed(peak, 2, " m/s");
+  conclude(c, o);
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("17 brake servo stuck during a fall: EM2 and EM1 alone", "[fault]") {
+  Setup s = setup("fall");
+  FaultCase c{"17 brake servo stuck",
+              "brake servo loses drive silently 0.1 s before the fall (stays open)",
+              {}};
+  c.expect.end_mode = Mode::kFallRecovery;  // arrested by EM2 and EM1, recovering
+  c.expect.hazard = "no brake: EM2 and EM1 alone, 0.52 m > 0.40 m budget; no escalation yet";
+  c.expect.max_height_lost = 0.545;  // the achieved 0.517 m + 5 % (regression guard)
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  const double tf = s.scenario.fall_time();
+  rig.inject_on_arrest();
+  rig.run_until(tf + 4.0, [&](double t) {
+    if (t >= tf - 0.1) {
+      sim::PlantPower p;
+      p.servo = false;
+      rig.actuator().plant().set_power(p);
+    }
+  });
+  FaultOutcome o = rig.outcome();
+  conclude(c, o);
+}
+
+TEST_CASE("18 brake servo slow (200 ms delay): the fall budget", "[fault]") {
+  Setup s = setup("fall");
+  s.sim.plant.brake.delay = 0.2;
+  FaultCase c{"18 brake servo slow",
+              "brake servo transport delay 200 ms (nominal 20 ms), same fall as case 09",
+              {}};
+  c.expect.end_mode = Mode::kTransfer;
+  c.expect.hazard = "200 ms servo delay: 0.44 m, the 0.40 m budget fails";
+  c.expect.max_height_lost = 0.465;  // the achieved 0.442 m + 5 % (regression guard)
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_on_arrest();
+  rig.run_until(s.scenario.sim.duration + 8.0);
+  conclude(c, rig.outcome());
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("22 bad operator input: clamped or refused with a reason, Stop wins", "[fault]") {
+  Setup s = setup("transfer_lift");
+  FaultCase c{"22 bad operator input",
+              "NaN / negative / huge unloading force, NaN mass, Up then Down, Assistance while "
+              "lifting, jog 5 and NaN, an unknown request code",
+              {}};
+  c.expect.end_mode = Mode::kTransfer;
+  c.expect.cause = FaultCause::kNone;
+  c.expect.never_safe = false;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_at(1.0);
+  rig.at(1.0, Request::kSetUnloadingForce, kNaN);
+  rig.at(1.1, Request::kSetUnloadingForce, -10.0);
+  rig.at(1.2, Request::kSetUnloadingForce, 1e30);
+  rig.at(1.3, Request::kSetPatientMass, kNaN);
+  rig.at(1.4, Request::kSwitchToAssistance);
+  rig.at(1.5, static_cast<Request>(200));
+  rig.run_until(1.6);
+  CHECK(rig.controller().status().force_target == Approx(s.lift.unloading_force));
+  CHECK(!rig.controller().state().mass_valid);
+  CHECK(rig.controller().status().mode == Mode::kTransfer);
+  CHECK(rig.controller().status().refusal.code == dualmotor::RefusalCode::kInvalidRequest);
+  // Up then Down then Stop: Stop wins, the lift stops.
+  rig.run_until(9.0);  // the schedule holds from 8.5 s to 11 s (no jog)
+  rig.at(9.0, Request::kUp);
+  rig.at(9.0, Request::kDown);  // the next period: the later request replaces the first
+  rig.run_until(9.5);
+  CHECK(rig.controller().status().v0 < -0.5 * s.lift.transfer_speed);
+  rig.at(9.5, Request::kStop);
+  rig.run_until(10.5);
+  CHECK(rig.controller().status().v0 == Approx(0.0).margin(0.002));
+  FaultOutcome o = rig.outcome();
+  conclude(c, o);
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("24 one motor silently loses torque: divergence -> safe state", "[fault]") {
+  Setup s = setup("transfer_lift");
+  FaultCase c{"24 EM1 loses torque",
+              "EM1's driver silently off (no fault bit) at t = 4.0 s while lifting 100 kg",
+              {}};
+  c.expect.cause = FaultCause::kEm1Tracking;
+  c.expect.max_time_to_safe = s.lift.safety.em1_tracking_time + 0.1;
+  c.expect.hazard = "EM1 holds nothing once off: the HF line back-drives";
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_at(4.0);
+  rig.run_until(8.0, [&](double t) {
+    if (t >= 4.0) {
+      sim::PlantPower p;
+      p.em1 = false;
+      rig.actuator().plant().set_power(p);
+    }
+  });
+  conclude(c, rig.outcome());
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("25 counter and clock wraps: no false trip across a 32-bit wrap", "[fault]") {
+  Setup s = setup("sit_to_stand");
+  s.sim.clock_wrap32 = true;
+  s.sim.clock_offset = (Tick(1) << 32) - 3000000;  // wraps 3 s in, mid sit-to-stand
+  FaultCase c{
+      "25 clock wrap", "32-bit microsecond counter wraps at t = 3.0 s, mid sit-to-stand", {}};
+  c.expect.end_mode = Mode::kAssistance;
+  c.expect.cause = FaultCause::kNone;
+  c.expect.never_safe = true;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_at(3.0);
+  rig.run_until(s.scenario.sim.duration);
+  conclude(c, rig.outcome());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Plausibility: a clock jump larger than the period, and an old encoder sample.
+TEST_CASE("plausibility: a clock jump beyond the period and an old encoder sample fault",
+          "[fault]") {
+  Setup s = setup("walking");
+  {
+    Rig<double> rig(s.scenario, s.lift, s.sim);
+    rig.tap().edit = [](double t, Measurements<double>& m) {
+      if (t >= 4.0) m.time += 50000;  // the stamp clock jumps 50 ms ahead of the loop's
+    };
+    rig.run_until(4.1);
+    const auto& f = rig.controller().status().fault;
+    CHECK(f.cause == FaultCause::kClock);
+    CHECK(f.field == dualmotor::MeasurementField::kTime);
+    CHECK(f.value == Approx(0.05).margin(1e-4));
+  }
+  {
+    Rig<double> rig(s.scenario, s.lift, s.sim);
+    rig.tap().edit = [](double t, Measurements<double>& m) {
+      if (t >= 4.0) m.encoder_stamp -= 100000;  // samples 100 ms old, still advancing
+    };
+    rig.run_until(4.1);
+    const auto& f = rig.controller().status().fault;
+    CHECK(f.cause == FaultCause::kEncoderStale);
+    CHECK(f.value == Approx(0.1).margin(2e-3));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+TEST_CASE("25 configuration checksum: a corrupted configuration is refused", "[fault]") {
+  Setup s = setup("transfer_lift");
+  const std::uint32_t released = dualmotor::config_checksum(s.lift);
+  // Every single change is seen (one field each from several parts).
+  for (int k = 0; k < 4; ++k) {
+    LiftConfig<double> c = s.lift;
+    if (k == 0) c.brake.k *= 1.01;
+    if (k == 1) c.safety.force_max_factor = 2.0;
+    if (k == 2) c.actuator.R2 = 19;
+    if (k == 3) c.fsm.mass_max = 300;
+    CAPTURE(k);
+    CHECK(dualmotor::config_checksum(c) != released);
+  }
+  LiftConfig<double> bad = s.lift;
+  bad.safety.force_max_factor = 3.0;  // a guard weakened in storage (1.25 -> 3)
+  REQUIRE(bad.validate().ok());       // within its range: validation cannot see it
+  FaultCase c{
+      "25 config checksum",
+      "safety.force_max_factor 1.25 -> 3 in storage (still in range), released CRC-32 kept; "
+      "power-up",
+      {}};
+  c.expect.cause = FaultCause::kInvalidConfig;
+  c.expect.max_time_to_safe = 0.0;
+  c.expect.safe_held_to_end = true;
+  c.expect.max_height_lost = 0.001;
+  // The controller built with the released checksum: run the transfer scenario's power-up.
+  Rig<double> rig(s.scenario, bad, s.sim, released);
+  rig.inject_at(0.0);
+  rig.run_until(3.0);
+  CHECK(!rig.controller().status().config_valid);
+  REQUIRE(rig.controller().issues().size() == 1);
+  CHECK(std::string(rig.controller().issues()[0].field) == "checksum");
+  conclude(c, rig.outcome());
+  // The genuine configuration with its checksum runs.
+  Rig<double> good(s.scenario, s.lift, s.sim, released);
+  good.run_until(1.0);
+  CHECK(good.controller().status().config_valid);
+  CHECK(good.controller().status().mode == Mode::kTransfer);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The new checks of the safety monitor, unit level (float and double): screen() and supervise().
+TEMPLATE_TEST_CASE("safety monitor: screening and supervision, unit level", "[fault][safety]",
+                   float, double) {
+  using S = TestType;
+  using dualmotor::SafetyMonitor;
+  const auto cfg = LiftConfig<S>::prototype();
+  const auto& p = cfg.actuator;
+  const S k2 = p.R2 / p.r;  // output m/s -> w2
+  // A still lift sampled every 4 ms.
+  const auto sample = [](int i) {
+    Measurements<S> m;
+    m.time = 1000000 + Tick(i) * 4000;
+    m.encoder_stamp = m.time;
+    m.force = S(200);
+    m.force_stamp = m.time;
+    return m;
+  };
+  SECTION("a one-sample spike is replaced once; a real step is one sample late") {
+    SafetyMonitor<S> mon(cfg.safety, p);
+    for (int i = 0; i < 5; ++i) mon.screen(sample(i));
+    Measurements<S> m = sample(5);
+    m.w2 = S(-0.9) * k2;
+    CHECK(mon.screen(m).w2 == S(0));  // held
+    CHECK(mon.screen(sample(6)).w2 == S(0));
+    // A step that persists: accepted at the second sample.
+    Measurements<S> a = sample(7), b = sample(8);
+    a.w2 = b.w2 = S(-0.9) * k2;
+    CHECK(mon.screen(a).w2 == S(0));
+    CHECK(mon.screen(b).w2 == a.w2);
+    // Beyond the overspeed limit: never hidden.
+    SafetyMonitor<S> m2(cfg.safety, p);
+    for (int i = 0; i < 5; ++i) m2.screen(sample(i));
+    Measurements<S> o = sample(5);
+    o.w2 = m2.w2_limit() * S(1.01);
+    CHECK(m2.screen(o).w2 == o.w2);
+  }
+  SECTION("non-finite load-cell samples: dropped, the N-th passes and faults") {
+    SafetyMonitor<S> mon(cfg.safety, p);
+    mon.step(mon.screen(sample(0)), S(0.004));
+    const int n = cfg.safety.force_nonfinite_samples;
+    for (int i = 1; i <= n; ++i) {
+      Measurements<S> m = sample(i);
+      m.force = std::numeric_limits<S>::quiet_NaN();
+      const Measurements<S> z = mon.screen(m);
+      mon.step(z, S(0.004));
+      CAPTURE(i);
+      if (i < n) {
+        CHECK(z.force == S(200));
+        CHECK(z.force_stamp == sample(0).force_stamp);  // its age keeps growing
+        CHECK(!mon.latched());
+      } else {
+        CHECK(mon.fault().cause == FaultCause::kNonFinite);
+      }
+    }
+  }
+  SECTION("position against speed: mismatch_periods samples in a row fault") {
+    SafetyMonitor<S> mon(cfg.safety, p);
+    const int n = cfg.safety.mismatch_periods;
+    for (int i = 0; i < 3 + n; ++i) {
+      Measurements<S> m = sample(i);
+      m.w1 = S(600);  // the driver says 600 rad/s, the position stands still
+      if (i == 0) m.w1 = S(0);
+      mon.step(mon.screen(m), S(0.004));
+      if (i < n) CHECK(!mon.latched());
+    }
+    CHECK(mon.fault().cause == FaultCause::kEncoderMismatch);
+    CHECK(mon.fault().field == dualmotor::MeasurementField::kTheta1);
+  }
+  SECTION("EM1 tracking and strap slack need their time") {
+    SafetyMonitor<S> mon(cfg.safety, p);
+    dualmotor::Supervision<S> sv;
+    sv.em1_supervised = true;
+    sv.w1_command = S(600);
+    sv.w1 = S(0);
+    const int periods = static_cast<int>(cfg.safety.em1_tracking_time / S(0.004));
+    for (int i = 0; i < periods - 1; ++i) mon.supervise(sv, S(0.004));
+    CHECK(!mon.latched());
+    for (int i = 0; i < 3; ++i) mon.supervise(sv, S(0.004));
+    CHECK(mon.fault().cause == FaultCause::kEm1Tracking);
+    CHECK(!mon.request_reset());  // the cause is present
+    SafetyMonitor<S> s2(cfg.safety, p);
+    dualmotor::Supervision<S> sl;
+    sl.assisting = true;
+    sl.force_desired = S(200);
+    sl.force = S(2);
+    for (int i = 0; i < 20; ++i) s2.supervise(sl, S(0.004));
+    CHECK(!s2.latched());  // 80 ms < slack_time
+    for (int i = 0; i < 10; ++i) s2.supervise(sl, S(0.004));
+    CHECK(s2.fault().cause == FaultCause::kStrapSlack);
+    // A low set-point (ramping in, or a patient who needs no help) is not slack.
+    SafetyMonitor<S> s3(cfg.safety, p);
+    sl.force_desired = S(30);
+    for (int i = 0; i < 100; ++i) s3.supervise(sl, S(0.004));
+    CHECK(!s3.latched());
+  }
+  SECTION("every fault cause has a name and a message") {
+    for (int c = 0; c <= static_cast<int>(FaultCause::kStrapSlack); ++c) {
+      dualmotor::SafetyFault f;
+      f.cause = static_cast<FaultCause>(c);
+      char buf[160];
+      CHECK(std::string(dualmotor::to_string(f.cause)) != "?");
+      CHECK(f.format(buf, sizeof buf) > 0);
+    }
+  }
 }

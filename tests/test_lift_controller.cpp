@@ -77,7 +77,10 @@ Command<S> run_ok(LiftController<S>& lc, Stream<S>& s, int n,
 TEMPLATE_TEST_CASE("each fault cause gives the safe command and the right cause, latched",
                    "[safety]", float, double) {
   using S = TestType;
-  const auto cfg = LiftConfig<S>::prototype();
+  auto cfg = LiftConfig<S>::prototype();
+  // One non-finite load-cell sample faults at once here (dropping up to N in a row is case 01
+  // of tests/test_fault_campaign.cpp).
+  cfg.safety.force_nonfinite_samples = 1;
   REQUIRE(cfg.validate().ok());
   const S nan = std::numeric_limits<S>::quiet_NaN();
   const S inf = std::numeric_limits<S>::infinity();

@@ -207,7 +207,10 @@ void run_sequence(LiftController<S>& lc, Rng& rng, int steps, Result& res) {
 
 template <typename S>
 Result run_all(long long total_steps, unsigned seed) {
-  const auto cfg = LiftConfig<S>::prototype(dualmotor::ForceAlgorithm::kFrictionOffsetDob);
+  auto cfg = LiftConfig<S>::prototype(dualmotor::ForceAlgorithm::kFrictionOffsetDob);
+  // The synthetic EM1 speed does not follow the command (no plant here): the EM1 tracking check
+  // (tests/test_fault_campaign.cpp, case 24) would end every run in Fault before FallRecovery.
+  cfg.safety.em1_tracking_fraction = S(10);
   LiftController<S> lc(cfg);
   Rng rng(seed);
   Result res;

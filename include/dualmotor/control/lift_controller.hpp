@@ -10,6 +10,7 @@
 
 #include "dualmotor/actuator.hpp"
 #include "dualmotor/control/brake.hpp"
+#include "dualmotor/control/config_checksum.hpp"
 #include "dualmotor/control/fall.hpp"
 #include "dualmotor/control/force_control.hpp"
 #include "dualmotor/control/fsm.hpp"
@@ -126,11 +127,20 @@ class LiftController {
     MassSource source = MassSource::kNone;  ///< where it comes from
     S force_target = S(0);                  ///< unloading force requested [N]
     S last_em2 = S(0);                      ///< EM2 torque of the last period [N m]
+    S last_w1 = S(0);                       ///< EM1 velocity command of the last period [rad/s]
   };
 
   /// Builds the controller from `cfg` (see the class comment for an invalid one).
   explicit LiftController(const LiftConfig<S>& cfg = LiftConfig<S>::prototype()) noexcept {
     configure_unchecked(cfg, cfg.validate());
+  }
+  /// Builds the controller from `cfg` only if config_checksum(cfg) equals `expected_checksum`
+  /// (the checksum the configuration was released with); otherwise it stays unconfigured (Fault,
+  /// kInvalidConfig, the safe command only) with the issue "lift.checksum".
+  LiftController(const LiftConfig<S>& cfg, std::uint32_t expected_checksum) noexcept {
+    Validation v = cfg.validate();
+    check_config_checksum(cfg, expected_checksum, v);
+    configure_unchecked(cfg, v);
   }
 
   /// Replaces the configuration if it validates (then resets); otherwise keeps the old one and
@@ -174,8 +184,11 @@ class LiftController {
     }
   }
 
-  /// One control period: measurements `m`, operator input `op`, period `dt` [s]. @rt_safe
-  Command<S> step(const Measurements<S>& m, const OperatorInput<S>& op, S dt) noexcept {
+  /// One control period: measurements `raw` (screened by the safety monitor first), operator
+  /// input `op`, period `dt` [s]. @rt_safe
+  Command<S> step(const Measurements<S>& raw, const OperatorInput<S>& op, S dt) noexcept {
+    // Plausibility screening of the raw samples (one-sample spikes, dropped NaN samples).
+    const Measurements<S> m = safety_.screen(raw);
     LiftStatus<S>& st = status_;
     st.saturation = kSatNone;
     st.request_accepted = false;
@@ -188,6 +201,16 @@ class LiftController {
     // the fall's own motion explains is not an overspeed (em2_fall_allowance()).
     safety_.set_em2_fall_allowance(fsm_.mode() == Mode::kFallArrest ? em2_fall_allowance(m, in)
                                                                     : S(0));
+    Supervision<S> sup;
+    const Mode mode = fsm_.mode();
+    sup.em1_supervised =
+        mode == Mode::kTransfer || mode == Mode::kFallRecovery || mode == Mode::kFault;
+    sup.w1_command = st_.last_w1;
+    sup.w1 = m.w1;
+    sup.assisting = mode == Mode::kAssistance;
+    sup.force = m.force;
+    sup.force_desired = assistance_.force_desired();
+    safety_.supervise(sup, dt);
     safety_.step(m, dt);
     st.fault_present = safety_.current().active();
     st.power_loss_hazard =
@@ -220,6 +243,7 @@ class LiftController {
     c = output_stage(c, in, op);
     servo_.step(c.brake_angle, in.h);
     st_.last_em2 = c.em2_torque;
+    st_.last_w1 = c.em1_velocity;
     assemble_status(c);
     return c;
   }

@@ -38,6 +38,8 @@ enum SaturationFlag : std::uint32_t {
   kSatJog = 1u << 8,              ///< jog outside [-1, 1] or non-finite
   kSatRecoverySpeed = 1u << 9,    ///< the recovery position loop hit recovery_speed
   kSatEm1Torque = 1u << 10,       ///< output stage: |em1_torque| limited
+  kSatOverload = 1u << 11,        ///< Transfer: upward motion refused, the strap load is above
+                                  ///< overload_factor x the rated load (lowering allowed)
 };
 
 /// What every mode block sees in a period.
@@ -123,7 +125,9 @@ class TransferMode {
  public:
   /// Parameters.
   struct Config {
-    S transfer_speed = S(0.04);                ///< speed at jog = 1 [m/s]
+    S transfer_speed = S(0.04);  ///< speed at jog = 1 [m/s]
+    S overload_factor = S(1.1);  ///< upward motion refused above this x the rated load
+                                 ///< (FsmLimits::mass_max g) [-]
     typename BrakeEngage<S>::Config engage{};  ///< brake hand-over
     WeighingConfig<S> weighing{};              ///< patient weighing
   };
@@ -137,7 +141,11 @@ class TransferMode {
   /// The block with `cfg`, for the actuator's kinematics and brake calibration in `model`/`cal`.
   TransferMode(const Config& cfg, const LiftModel<S>& model,
                const BrakeCalibration<S>& cal) noexcept
-      : cfg_(cfg), kin_(model.kin), cal_(cal), weighing_(cfg.weighing) {}
+      : cfg_(cfg),
+        kin_(model.kin),
+        cal_(cal),
+        weighing_(cfg.weighing),
+        overload_(cfg.overload_factor * model.fsm.mass_max * model.fsm.g) {}
 
   /// Entry from `from` with EM2's last torque `em2_last` [N m].
   void enter(Mode from, S em2_last) noexcept {
@@ -167,7 +175,12 @@ class TransferMode {
       jog = clamp(jog, S(-1), S(1));
       o.saturation |= kSatJog;
     }
-    const S dir = st_.dir != 0 ? static_cast<S>(st_.dir) : jog;
+    S dir = st_.dir != 0 ? static_cast<S>(st_.dir) : jog;
+    // Overload (or a NaN load): no upward motion; lowering and holding stay allowed.
+    if (dir > S(0) && !(in.m->force <= overload_)) {
+      dir = S(0);
+      o.saturation |= kSatOverload;
+    }
     o.command.em1_velocity = dir * cfg_.transfer_speed * kin_.R1 / kin_.r;
     return o;
   }
@@ -182,6 +195,7 @@ class TransferMode {
   Kinematics<S> kin_{};
   BrakeCalibration<S> cal_{};
   Weighing<S> weighing_{};
+  S overload_ = S(2935);  // strap load above which upward motion is refused [N]
   State st_{};
 };
 

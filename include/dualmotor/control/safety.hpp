@@ -21,19 +21,24 @@ namespace dualmotor {
 
 /// Why the safety monitor faulted.
 enum class FaultCause : std::uint8_t {
-  kNone = 0,            ///< no fault
-  kNonFinite = 1,       ///< a measurement (field) is NaN or infinite
-  kEm1Overspeed = 2,    ///< |w1| beyond speed_factor x EM1's no-load speed
-  kEm2Overspeed = 3,    ///< |w2| beyond speed_factor x EM2's no-load speed
-  kForceLow = 4,        ///< load cell below -force_margin (sensor or wiring fault)
-  kForceHigh = 5,       ///< load cell above force_max
-  kDtOutOfRange = 6,    ///< control period outside [dt_min, dt_max]
-  kEncoderStale = 7,    ///< encoder_stamp has not advanced for encoder_stale_periods periods
-  kLoadCellStale = 8,   ///< load-cell sample older than load_cell_max_age
-  kClock = 9,           ///< time went backwards, or a sample stamp lies in the future
-  kDeviceFault = 10,    ///< Measurements::faults != 0 (driver, comm, power, ... bits in `faults`)
-  kInternal = 11,       ///< the controller produced a non-finite command (replaced by safe state)
-  kInvalidConfig = 12,  ///< the configuration did not validate: unconfigured (value = issues)
+  kNone = 0,              ///< no fault
+  kNonFinite = 1,         ///< a measurement (field) is NaN or infinite
+  kEm1Overspeed = 2,      ///< |w1| beyond speed_factor x EM1's no-load speed
+  kEm2Overspeed = 3,      ///< |w2| beyond speed_factor x EM2's no-load speed
+  kForceLow = 4,          ///< load cell below -force_margin (sensor or wiring fault)
+  kForceHigh = 5,         ///< load cell above force_max
+  kDtOutOfRange = 6,      ///< control period outside [dt_min, dt_max]
+  kEncoderStale = 7,      ///< encoder_stamp has not advanced for encoder_stale_periods periods
+  kLoadCellStale = 8,     ///< load-cell sample older than load_cell_max_age
+  kClock = 9,             ///< time went backwards, or a sample stamp lies in the future
+  kDeviceFault = 10,      ///< Measurements::faults != 0 (driver, comm, power, ... bits in `faults`)
+  kInternal = 11,         ///< the controller produced a non-finite command (replaced by safe state)
+  kInvalidConfig = 12,    ///< the configuration did not validate: unconfigured (value = issues)
+  kEncoderMismatch = 13,  ///< an encoder's position and its driver's speed disagree (value =
+                          ///< |difference| [rad/s], limit = tolerance) for mismatch_periods
+  kEm1Tracking = 14,      ///< EM1 does not follow its velocity command (driver silently off,
+                          ///< lost torque): |w1 - command| [rad/s] beyond the tolerance
+  kStrapSlack = 15,       ///< Assistance: the strap went slack (value = force [N], limit N)
 };
 
 /// Name of a fault cause.
@@ -65,6 +70,12 @@ constexpr const char* to_string(FaultCause c) noexcept {
       return "internal";
     case FaultCause::kInvalidConfig:
       return "invalid_config";
+    case FaultCause::kEncoderMismatch:
+      return "encoder_mismatch";
+    case FaultCause::kEm1Tracking:
+      return "em1_tracking";
+    case FaultCause::kStrapSlack:
+      return "strap_slack";
   }
   return "?";
 }
@@ -160,6 +171,18 @@ struct SafetyFault {
       case FaultCause::kInvalidConfig:
         return std::snprintf(
             buf, size, "configuration invalid (%.0f issues): unconfigured, safe command only", fv);
+      case FaultCause::kEncoderMismatch:
+        return std::snprintf(buf, size,
+                             "encoder %s: position and speed disagree by %.1f rad/s (limit "
+                             "%.1f rad/s)",
+                             to_string(field), fv, fl);
+      case FaultCause::kEm1Tracking:
+        return std::snprintf(buf, size,
+                             "EM1 does not follow its command: off by %.1f rad/s (limit %.1f "
+                             "rad/s)",
+                             fv, fl);
+      case FaultCause::kStrapSlack:
+        return std::snprintf(buf, size, "strap slack in Assistance: %.1f N below %.1f N", fv, fl);
     }
     return std::snprintf(buf, size, "unknown fault");
   }
@@ -168,15 +191,25 @@ struct SafetyFault {
 /// Configuration of SafetyMonitor.
 template <typename S = double>
 struct SafetyConfig {
-  S speed_factor = S(1.5);        ///< |w| allowed = factor x the motor's no-load speed [-]
-  S force_margin = S(50);         ///< load cell may read down to -force_margin [N]
-  S force_max_factor = S(1.25);   ///< load cell above this x the HF peak force is a fault [-]
-  S dt_min = S(1e-4);             ///< shortest control period accepted [s]
-  S dt_max = S(0.02);             ///< longest control period accepted [s]
-  int encoder_stale_periods = 5;  ///< encoder_stamp may repeat this many periods [-]
-  S load_cell_max_age = S(0.25);  ///< oldest load-cell sample accepted (HX711 at 10 Hz: 0.1) [s]
-  S clock_tolerance = S(1e-3);    ///< a stamp may lie this far ahead of `time` [s]
-  S max_time_jump = S(1);         ///< `time` may advance at most this much per period [s]
+  S speed_factor = S(1.5);          ///< |w| allowed = factor x the motor's no-load speed [-]
+  S force_margin = S(50);           ///< load cell may read down to -force_margin [N]
+  S force_max_factor = S(1.25);     ///< load cell above this x the HF peak force is a fault [-]
+  S dt_min = S(1e-4);               ///< shortest control period accepted [s]
+  S dt_max = S(0.02);               ///< longest control period accepted [s]
+  int encoder_stale_periods = 5;    ///< encoder_stamp may repeat this many periods [-]
+  S load_cell_max_age = S(0.25);    ///< oldest load-cell sample accepted (HX711 at 10 Hz: 0.1) [s]
+  S clock_tolerance = S(1e-3);      ///< a stamp may lie this far ahead of `time` [s]
+  S max_time_jump = S(1);           ///< `time` may advance at most this much per period [s]
+  S max_time_skew = S(0.01);        ///< `time`'s step may differ from dt by at most this [s]
+  S encoder_max_age = S(0.05);      ///< oldest encoder sample accepted (`time - encoder_stamp`) [s]
+  int force_nonfinite_samples = 3;  ///< non-finite load-cell samples in a row that fault [-]
+  S spike_speed = S(0.5);           ///< one-sample encoder jump rejected above this [m/s output]
+  S mismatch_fraction = S(0.25);    ///< |w - dtheta/dt| allowed, x the motor's no-load speed [-]
+  int mismatch_periods = 5;         ///< encoder samples in a row beyond it that fault [-]
+  S em1_tracking_fraction = S(0.2);  ///< |w1 - command| allowed, x EM1's no-load speed [-]
+  S em1_tracking_time = S(0.25);     ///< ... for longer than this (HF modes) [s]
+  S slack_force = S(20);             ///< Assistance: strap below this is slack [N]
+  S slack_time = S(0.1);             ///< ... for longer than this (set-point >= 2x it) [s]
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
@@ -191,6 +224,16 @@ struct SafetyConfig {
     v.range(section, "clock_tolerance", clock_tolerance, 0.0, 1.0);
     v.range(section, "max_time_jump", max_time_jump, dt_max, 10.0, false, false,
             "must be >= dt_max");
+    v.range(section, "max_time_skew", max_time_skew, 1e-4, 1.0);
+    v.range(section, "encoder_max_age", encoder_max_age, 1e-4, 1.0);
+    v.range(section, "force_nonfinite_samples", force_nonfinite_samples, 1.0, 1000.0);
+    v.range(section, "spike_speed", spike_speed, 0.01, 100.0);
+    v.range(section, "mismatch_fraction", mismatch_fraction, 0.01, 10.0);
+    v.range(section, "mismatch_periods", mismatch_periods, 1.0, 1e6);
+    v.range(section, "em1_tracking_fraction", em1_tracking_fraction, 0.01, 10.0);
+    v.range(section, "em1_tracking_time", em1_tracking_time, 1e-3, 10.0);
+    v.range(section, "slack_force", slack_force, 0.0, 1e4);
+    v.range(section, "slack_time", slack_time, 1e-3, 10.0);
   }
   /// Every invalid field.
   Validation validate() const noexcept {
@@ -218,7 +261,37 @@ struct SafetyConfig {
       "a stamp may lie this far ahead of `time`");
     v("max_time_jump", &SafetyConfig::max_time_jump, "s",
       "`time` may advance at most this much per period");
+    v("max_time_skew", &SafetyConfig::max_time_skew, "s",
+      "`time`'s step may differ from dt by at most this");
+    v("encoder_max_age", &SafetyConfig::encoder_max_age, "s",
+      "oldest encoder sample accepted (`time - encoder_stamp`)");
+    v("force_nonfinite_samples", &SafetyConfig::force_nonfinite_samples, "-",
+      "non-finite load-cell samples in a row that fault");
+    v("spike_speed", &SafetyConfig::spike_speed, "m/s",
+      "one-sample encoder jump rejected above this (output speed)");
+    v("mismatch_fraction", &SafetyConfig::mismatch_fraction, "-",
+      "|w - dtheta/dt| allowed, x the motor's no-load speed");
+    v("mismatch_periods", &SafetyConfig::mismatch_periods, "-",
+      "encoder samples in a row beyond it that fault");
+    v("em1_tracking_fraction", &SafetyConfig::em1_tracking_fraction, "-",
+      "|w1 - command| allowed, x EM1's no-load speed");
+    v("em1_tracking_time", &SafetyConfig::em1_tracking_time, "s",
+      "... for longer than this (HF modes)");
+    v("slack_force", &SafetyConfig::slack_force, "N", "Assistance: strap below this is slack");
+    v("slack_time", &SafetyConfig::slack_time, "s",
+      "... for longer than this (set-point >= 2x it)");
   }
+};
+
+/// What the controller did and in which regime, for SafetyMonitor::supervise().
+template <typename S = double>
+struct Supervision {
+  bool em1_supervised = false;  ///< EM1 carries the load under velocity control (HF modes)
+  S w1_command = S(0);          ///< EM1 velocity command of the previous period [rad/s]
+  S w1 = S(0);                  ///< EM1 speed measured this period [rad/s]
+  bool assisting = false;       ///< Assistance: the strap must stay taut
+  S force = S(0);               ///< load-cell value [N]
+  S force_desired = S(0);       ///< unloading force set-point in use [N]
 };
 
 /// Checks measurements every period and latches the first fault.
@@ -230,8 +303,24 @@ struct SafetyConfig {
 /// speed_factor x no-load speed; force within [-force_margin, force_max]; encoder_stamp advancing
 /// (stale after encoder_stale_periods repeats); load-cell age `time - force_stamp` <=
 /// load_cell_max_age, no sample at all (kNoStamp) being stale (the load cell legitimately updates
-/// at only 10-80 Hz, so staleness is an age, not a repeated value). The latched fault is cleared
-/// only by request_reset() in a period whose check passed.
+/// at only 10-80 Hz, so staleness is an age, not a repeated value). Plausibility (sensor samples
+/// as a faulty sensor delivers them): the step of `time` must agree with dt within
+/// max_time_skew (a clock jump larger than the period), the encoder sample must be at most
+/// encoder_max_age old.
+///
+/// screen() (called by the controller before step(), on the raw measurements) drops what one
+/// bad sample would break: a non-finite load-cell sample is replaced by the last good one and its
+/// stamp (so the age keeps growing), force_nonfinite_samples of them in a row pass through and
+/// fault (kNonFinite); a one-sample encoder jump (speed step, or a position step, beyond
+/// spike_speed at the output) is replaced by the prediction from the previous sample, once (the
+/// second implausible sample in a row is accepted: a real change is one sample late); and an
+/// encoder whose position change disagrees with its speed by more than mismatch_fraction x the
+/// motor's no-load speed for mismatch_periods samples in a row faults (kEncoderMismatch: a
+/// slipping encoder, or a driver estimate that is wrong). supervise() checks what needs the
+/// command and the regime: EM1 not following its velocity command in the HF modes for
+/// em1_tracking_time (kEm1Tracking: a driver silently off, lost torque), and a slack strap in
+/// Assistance for slack_time (kStrapSlack). The latched fault is cleared only by request_reset()
+/// in a period whose checks passed.
 template <typename S = double>
 class SafetyMonitor {
  public:
@@ -244,7 +333,13 @@ class SafetyMonitor {
         force_max_(cfg.force_max_factor * capabilities(p).hf_max_force),
         max_jump_(to_ticks(cfg.max_time_jump)),
         tolerance_(to_ticks(cfg.clock_tolerance)),
-        max_age_(to_ticks(cfg.load_cell_max_age)) {}
+        max_age_(to_ticks(cfg.load_cell_max_age)),
+        max_skew_(to_ticks(cfg.max_time_skew)),
+        enc_max_age_(to_ticks(cfg.encoder_max_age)),
+        spike_w_{cfg.spike_speed * p.R1 / p.r, cfg.spike_speed * p.R2 / p.r},
+        mismatch_w_{cfg.mismatch_fraction * p.em1.no_load_speed(),
+                    cfg.mismatch_fraction * p.em2.no_load_speed()},
+        track_w1_(cfg.em1_tracking_fraction * p.em1.no_load_speed()) {}
   /// Clears the latch and the history (power-up).
   void reset() noexcept {
     latched_ = SafetyFault{};
@@ -255,6 +350,97 @@ class SafetyMonitor {
     last_time_ = 0;
     last_enc_ = 0;
     enc_repeats_ = 0;
+    sc_ = Screen{};
+    super_ = SafetyFault{};
+    track_time_ = S(0);
+    slack_time_ = S(0);
+  }
+
+  /// Screens this period's raw measurements (see the class comment): returns what the
+  /// controller should use. Call once per period, before step(). @rt_safe
+  Measurements<S> screen(const Measurements<S>& raw) noexcept {
+    Measurements<S> m = raw;
+    Screen& z = sc_;
+    // Load cell: drop non-finite samples (counted per sample, by stamp).
+    if (!is_finite(raw.force)) {
+      if (!z.have_bad_stamp || raw.force_stamp != z.bad_stamp) ++z.bad_samples;
+      z.bad_stamp = raw.force_stamp;
+      z.have_bad_stamp = true;
+      if (z.have_force && z.bad_samples < cfg_.force_nonfinite_samples) {
+        m.force = z.force;
+        m.force_stamp = z.force_stamp;
+      }
+    } else {
+      z.bad_samples = 0;
+      z.have_bad_stamp = false;
+      z.force = raw.force;
+      z.force_stamp = raw.force_stamp;
+      z.have_force = true;
+    }
+    // Encoders: a new sample is judged once; repeats of it get the same verdict.
+    if (z.have_enc && raw.encoder_stamp == z.enc_stamp) {
+      for (int i = 0; i < 2; ++i) {
+        set_enc(m, i, z.out_theta[i], z.out_w[i]);
+      }
+      return m;
+    }
+    const S th[2] = {raw.theta1, raw.theta2};
+    const S w[2] = {raw.w1, raw.w2};
+    const S h = z.have_enc ? to_seconds<S>(tick_diff(raw.encoder_stamp, z.enc_stamp)) : S(0);
+    const bool judge = z.have_enc && h > S(0) && is_finite(h);
+    z.fault = SafetyFault{};  // present while a mismatch persists
+    for (int i = 0; i < 2; ++i) {
+      S ot = th[i], ow = w[i];
+      if (judge && is_finite(th[i]) && is_finite(w[i])) {
+        const S pred = z.out_theta[i] + z.out_w[i] * h;
+        const bool jump =
+            std::abs(w[i] - z.out_w[i]) > spike_w_[i] || std::abs(th[i] - pred) > spike_w_[i] * h;
+        // A value beyond the overspeed limit is not a spike to hide: step() faults on it.
+        const bool possible = std::abs(w[i]) <= (i == 0 ? w1_max_ : w2_max_);
+        if (jump && possible && !z.held[i]) {
+          ot = pred;
+          ow = z.out_w[i];
+          z.held[i] = true;
+        } else {
+          z.held[i] = false;
+          const S diff = std::abs((th[i] - z.out_theta[i]) / h - S(0.5) * (w[i] + z.out_w[i]));
+          z.mismatch[i] = diff > mismatch_w_[i] ? z.mismatch[i] + 1 : 0;
+          if (z.mismatch[i] >= cfg_.mismatch_periods && !z.fault.active()) {  // first wins
+            z.fault = make(FaultCause::kEncoderMismatch,
+                           i == 0 ? MeasurementField::kTheta1 : MeasurementField::kTheta2, diff,
+                           mismatch_w_[i]);
+          }
+        }
+      } else {
+        z.held[i] = false;
+      }
+      z.out_theta[i] = ot;
+      z.out_w[i] = ow;
+      set_enc(m, i, ot, ow);
+    }
+    z.enc_stamp = raw.encoder_stamp;
+    z.have_enc = true;
+    return m;
+  }
+
+  /// Checks what needs the command and the regime (see the class comment) and latches a fault
+  /// the same way as step(). Call once per period, before step(). @rt_safe
+  const SafetyFault& supervise(const Supervision<S>& in, S dt) noexcept {
+    const S h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
+    super_ = SafetyFault{};
+    const S err = std::abs(in.w1 - in.w1_command);
+    track_time_ = in.em1_supervised && err > track_w1_ ? track_time_ + h : S(0);
+    if (track_time_ > cfg_.em1_tracking_time) {
+      super_ = make(FaultCause::kEm1Tracking, MeasurementField::kW1, err, track_w1_);
+    }
+    const bool slack =
+        in.assisting && in.force_desired >= S(2) * cfg_.slack_force && in.force < cfg_.slack_force;
+    slack_time_ = slack ? slack_time_ + h : S(0);
+    if (!super_.active() && slack_time_ > cfg_.slack_time) {
+      super_ = make(FaultCause::kStrapSlack, MeasurementField::kForce, in.force, cfg_.slack_force);
+    }
+    if (super_.active() && !latched_.active()) latched_ = super_;
+    return latched_;
   }
   /// Checks this period and latches the first fault; returns the latched fault. @rt_safe
   const SafetyFault& step(const Measurements<S>& m, S dt) noexcept {
@@ -268,14 +454,15 @@ class SafetyMonitor {
   }
   /// Operator reset: clears the latch when this period's check passed. @return true if cleared.
   bool request_reset() noexcept {
-    if (current_.active()) return false;
+    if (current_.active() || super_.active()) return false;
     latched_ = SafetyFault{};
     return true;
   }
   /// The latched fault (cause kNone when none).
   const SafetyFault& fault() const noexcept { return latched_; }
-  /// This period's check result (whether the cause is still present).
-  const SafetyFault& current() const noexcept { return current_; }
+  /// This period's check result (whether the cause is still present; step()'s checks first,
+  /// then supervise()'s).
+  const SafetyFault& current() const noexcept { return current_.active() ? current_ : super_; }
   /// True while a fault is latched.
   bool latched() const noexcept { return latched_.active(); }
   /// The configuration.
@@ -316,6 +503,7 @@ class SafetyMonitor {
     const Tick step = tick_diff(m.time, last_time_);
     const bool time_back = have_time_ && step < 0;
     const bool time_jump = have_time_ && step > max_jump_;
+    const bool have_step = have_time_;
     last_time_ = m.time;
     have_time_ = true;
     enc_repeats_ = (have_enc_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
@@ -337,6 +525,12 @@ class SafetyMonitor {
     if (dt > cfg_.dt_max) return make(FaultCause::kDtOutOfRange, F::kDt, dt, cfg_.dt_max);
     if (time_back) return make_ticks(FaultCause::kClock, F::kTime, step, 0);
     if (time_jump) return make_ticks(FaultCause::kClock, F::kTime, step, max_jump_);
+    if (have_step) {
+      const Tick skew = step - to_ticks(dt);
+      if (skew > max_skew_ || skew < -max_skew_) {
+        return make_ticks(FaultCause::kClock, F::kTime, skew, max_skew_);
+      }
+    }
     if (m.encoder_stamp == kNoStamp || tick_diff(m.encoder_stamp, m.time) > tolerance_) {
       return make_ticks(FaultCause::kClock, F::kEncoderStamp, stamp_offset(m.encoder_stamp, m.time),
                         tolerance_);
@@ -354,6 +548,11 @@ class SafetyMonitor {
       return make(FaultCause::kForceLow, F::kForce, m.force, -cfg_.force_margin);
     }
     if (m.force > force_max_) return make(FaultCause::kForceHigh, F::kForce, m.force, force_max_);
+    if (sc_.fault.active()) return sc_.fault;
+    if (tick_diff(m.time, m.encoder_stamp) > enc_max_age_) {
+      return make_ticks(FaultCause::kEncoderStale, F::kEncoderStamp,
+                        tick_diff(m.time, m.encoder_stamp), enc_max_age_);
+    }
     if (enc_repeats_ >= cfg_.encoder_stale_periods) {
       SafetyFault f = make_ticks(FaultCause::kEncoderStale, F::kEncoderStamp,
                                  tick_diff(m.time, m.encoder_stamp), 0);
@@ -385,11 +584,44 @@ class SafetyMonitor {
   static Tick stamp_offset(Tick stamp, Tick time) noexcept {
     return stamp == kNoStamp ? tick_diff(0, time) : tick_diff(stamp, time);
   }
+  static void set_enc(Measurements<S>& m, int i, S theta, S w) noexcept {
+    if (i == 0) {
+      m.theta1 = theta;
+      m.w1 = w;
+    } else {
+      m.theta2 = theta;
+      m.w2 = w;
+    }
+  }
+
+  // screen()'s state.
+  struct Screen {
+    bool have_force = false;
+    S force = S(0);
+    Tick force_stamp = kNoStamp;
+    int bad_samples = 0;
+    bool have_bad_stamp = false;
+    Tick bad_stamp = 0;
+    bool have_enc = false;
+    Tick enc_stamp = 0;
+    S out_theta[2] = {S(0), S(0)};
+    S out_w[2] = {S(0), S(0)};
+    bool held[2] = {false, false};
+    int mismatch[2] = {0, 0};
+    SafetyFault fault{};
+  };
 
   SafetyConfig<S> cfg_;
   S w1_max_, w2_max_, force_max_;
   S w2_fall_ = S(0);  // downward EM2 speed a fall arrest's own motion explains [rad/s]
-  Tick max_jump_, tolerance_, max_age_;
+  Tick max_jump_, tolerance_, max_age_, max_skew_, enc_max_age_;
+  S spike_w_[2];
+  S mismatch_w_[2];
+  S track_w1_;
+  Screen sc_{};
+  SafetyFault super_{};
+  S track_time_ = S(0);
+  S slack_time_ = S(0);
   SafetyFault latched_{};
   SafetyFault current_{};
   bool have_time_ = false;

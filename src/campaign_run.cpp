@@ -338,8 +338,13 @@ namespace {
 
 // The simulator configuration of a sample: the scenario's patient and rates, then the sampled
 // hardware (true brake capacity, servo delay and rate) and sensors.
-SimConfig sample_sim_config(const Scenario& sc, const CampaignSample& s) {
+SimConfig sample_sim_config(const CampaignOptions& opt, const Scenario& sc,
+                            const CampaignSample& s) {
   SimConfig base = prototype_sim_config(sc.sim.seed);
+  if (opt.robot != nullptr) {  // the robot's true plant, with the scenario's noise seed
+    base = opt.robot->sim;
+    base.seed = sc.sim.seed;
+  }
   base.plant.brake.max_torque *= s.brake_scale;
   base.plant.brake.delay = s.servo_delay;
   base.plant.brake.rate_limit = s.servo_rate;
@@ -354,7 +359,7 @@ SimConfig sample_sim_config(const Scenario& sc, const CampaignSample& s) {
 
 LiftConfig<double> sample_lift_config(const CampaignOptions& opt, const Scenario& sc,
                                       const CampaignSample& s, const Identification& id) {
-  LiftConfig<double> c = lift_config_for(sc, id);
+  LiftConfig<double> c = lift_config_for(sc, id, opt.robot);
   c.detector.debounce_time = s.debounce;
   // Commissioning measures the servo: the controller's servo model (its angle estimate and,
   // with the planner, the planned dead time and force rate) knows the sampled slew rate. The
@@ -383,7 +388,7 @@ LiftConfig<double> campaign_lift_config(const CampaignOptions& opt, const Campai
 CampaignRecord run_campaign_sample(const CampaignOptions& opt, const CampaignSample& s,
                                    const Identification& id) {
   const Scenario sc = campaign_scenario(opt, s);
-  const SimConfig cfg = sample_sim_config(sc, s);
+  const SimConfig cfg = sample_sim_config(opt, sc, s);
   const LiftConfig<double> lift = sample_lift_config(opt, sc, s, id);
   const Validation v = lift.validate();
   if (!v.ok()) {

@@ -542,14 +542,18 @@ static int run_cli(int argc, char** argv) {
   auto add_extra = [&](dualmotor::cli::Runner r, const char* name) {
     if (r) extra.emplace_back(app.get_subcommand(name), std::move(r));
   };
-  add_extra(dualmotor::cli::add_virtual_prototype(app), "virtual-prototype");
-  add_extra(dualmotor::cli::add_campaign(app), "campaign");
+  add_extra(dualmotor::cli::add_virtual_prototype(app, g_robot), "virtual-prototype");
+  add_extra(dualmotor::cli::add_campaign(app, g_robot), "campaign");
+  for (auto& e : extra) {
+    e.first->add_option("--robot", robot_file,
+                        "Robot description file (JSON; default: the prototype)");
+  }
 
+  dualmotor::cli::strict_numbers(app);  // no NaN, inf or saturated integer gets through
   CLI11_PARSE(app, argc, argv);
   try {
     if (!robot_file.empty()) {
       const dsim::RobotLoad l = dsim::load_robot_file(robot_file);
-  dualmotor::cli::strict_numbers(app);  // no NaN, inf or saturated integer gets through
       if (!l.ok) throw InputError(l.error);
       g_robot = l.robot;
     }

@@ -5,9 +5,15 @@
 #include <cstring>
 #include <string>
 #include <type_traits>
+#include <utility>
 
+#include "dualmotor/control/filters.hpp"
+#include "dualmotor/control/lift_controller.hpp"
+#include "dualmotor/core/dynamics.hpp"
 #include "dualmotor/core/fields.hpp"
+#include "dualmotor_sim/campaign.hpp"
 #include "dualmotor_sim/experiments.hpp"
+#include "dualmotor_sim/identification.hpp"
 #include "dualmotor_sim/robot_io.hpp"
 #include "dualmotor_sim/scenario_io.hpp"
 
@@ -204,7 +210,151 @@ TEST_CASE("the prototype file runs exactly the built-in prototype", "[robot]") {
     a.lift = lift_config_for(sc, ref, &l.robot);
     b.lift = lift_config_for(sc, ref);
     std::string diff;
+    const bool same = same_robot(a, b, &diff);
     INFO(n.name << ": first difference " << diff);
-    CHECK(same_robot(a, b, &diff));
+    CHECK(same);
+  }
+}
+
+// ---- Every data member of every listed struct is in its field list ----------------------------
+// The number of data members of an aggregate, found by brace-initialising it from N values that
+// convert to anything: the largest N that compiles. It does not read the field lists, so a member
+// added to a struct without its list entry makes the counts differ.
+namespace arity {
+
+struct AnyValue {
+  template <typename T>
+  operator T() const;  // NOLINT: unevaluated only
+};
+
+template <typename T, typename Seq, typename = void>
+struct braces_ok : std::false_type {};
+template <typename T, std::size_t... I>
+struct braces_ok<T, std::index_sequence<I...>,
+                 std::void_t<decltype(T{(static_cast<void>(I), AnyValue{})...})>> : std::true_type {
+};
+
+template <typename T, std::size_t N = 0>
+constexpr std::size_t members() {
+  if constexpr (braces_ok<T, std::make_index_sequence<N + 1>>::value) {
+    return members<T, N + 1>();
+  } else {
+    return N;
+  }
+}
+
+template <typename T>
+void check(const char* name, std::size_t unlisted = 0) {
+  static_assert(std::is_aggregate_v<T>, "the member count needs an aggregate");
+  INFO(name << ": " << members<T>() << " data members, " << field_count<T>() << " listed, "
+            << unlisted << " deliberately unlisted");
+  CHECK(members<T>() == field_count<T>() + unlisted);
+}
+
+}  // namespace arity
+
+TEST_CASE("every data member of every bound struct is in its field list", "[robot][fields]") {
+  using S = double;
+#define DM_CHECK_FIELDS(...) arity::check<__VA_ARGS__>(#__VA_ARGS__)
+  // Config structs (robot files, bindings, docs/parameters.md).
+  DM_CHECK_FIELDS(MotorParams<S>);
+  DM_CHECK_FIELDS(BrakeParams<S>);
+  DM_CHECK_FIELDS(ActuatorParams<S>);
+  DM_CHECK_FIELDS(TanhFriction<S>);
+  DM_CHECK_FIELDS(LuGreConfig<S>);
+  DM_CHECK_FIELDS(PidConfig<S>);
+  DM_CHECK_FIELDS(ForceControlConfig<S>);
+  DM_CHECK_FIELDS(ServoParams<S>);
+  DM_CHECK_FIELDS(BrakeCalibration<S>);
+  DM_CHECK_FIELDS(FallDetectorConfig<S>);
+  DM_CHECK_FIELDS(PredictiveFallDetectorConfig<S>);
+  DM_CHECK_FIELDS(BrakeLawConfig<S>);
+  DM_CHECK_FIELDS(FallArrestConfig<S>);
+  DM_CHECK_FIELDS(ArrestPlannerTuning<S>);
+  DM_CHECK_FIELDS(WeighingConfig<S>);
+  DM_CHECK_FIELDS(FsmConfig<S>);
+  DM_CHECK_FIELDS(SafetyConfig<S>);
+  DM_CHECK_FIELDS(LiftConfig<S>);
+  DM_CHECK_FIELDS(StrapConfig);
+  DM_CHECK_FIELDS(LineFrictionConfig);
+  DM_CHECK_FIELDS(BrakeServoConfig);
+  DM_CHECK_FIELDS(TorqueLoopConfig);
+  DM_CHECK_FIELDS(Em1DriverConfig);
+  DM_CHECK_FIELDS(PatientConfig);
+  arity::check<PlantConfig>("PlantConfig", 1);  // + trajectory: the scenario's, not the robot's
+  DM_CHECK_FIELDS(EncoderConfig);
+  DM_CHECK_FIELDS(LoadCellConfig);
+  DM_CHECK_FIELDS(SimConfig);
+  DM_CHECK_FIELDS(FirstOrderConfig<S>);
+  DM_CHECK_FIELDS(DerivativeConfig<S>);
+  DM_CHECK_FIELDS(SecondOrderConfig<S>);
+  DM_CHECK_FIELDS(CoulombViscous<S>);
+  DM_CHECK_FIELDS(Stribeck<S>);
+  // Inputs, outputs and status structs (bindings).
+  DM_CHECK_FIELDS(Measurements<S>);
+  DM_CHECK_FIELDS(Command<S>);
+  DM_CHECK_FIELDS(DynamicsInput<S>);
+  DM_CHECK_FIELDS(FitResult<S>);
+  DM_CHECK_FIELDS(PidOutput<S>);
+  DM_CHECK_FIELDS(ForceControlInput<S>);
+  DM_CHECK_FIELDS(ForceControlOutput<S>);
+  DM_CHECK_FIELDS(ServoPulse<S>);
+  DM_CHECK_FIELDS(BrakeAngle<S>);
+  DM_CHECK_FIELDS(BrakeFit<S>);
+  DM_CHECK_FIELDS(FallDetection<S>);
+  DM_CHECK_FIELDS(BrakeLawOutput<S>);
+  arity::check<FallArrestInput<S>>("FallArrestInput", 1);  // + servo: a pointer, not data
+  DM_CHECK_FIELDS(FallArrestOutput<S>);
+  DM_CHECK_FIELDS(ArrestPlan<S>);
+  DM_CHECK_FIELDS(WeighingResult<S>);
+  DM_CHECK_FIELDS(Refusal);
+  DM_CHECK_FIELDS(FsmLimits<S>);
+  DM_CHECK_FIELDS(GuardInputs<S>);
+  DM_CHECK_FIELDS(FsmOutcome);
+  DM_CHECK_FIELDS(SafetyFault);
+  DM_CHECK_FIELDS(OperatorInput<S>);
+  DM_CHECK_FIELDS(LiftStatus<S>);
+  // Scenarios, identification and experiments (bindings).
+  DM_CHECK_FIELDS(Phase);
+  DM_CHECK_FIELDS(OperatorEvent);
+  DM_CHECK_FIELDS(PatientSpec);
+  DM_CHECK_FIELDS(ControllerSpec);
+  DM_CHECK_FIELDS(SimSpec);
+  DM_CHECK_FIELDS(TrajectoryBuild);
+  DM_CHECK_FIELDS(FrictionSweepOptions);
+  DM_CHECK_FIELDS(FrictionPoint);
+  DM_CHECK_FIELDS(FrictionIdentification);
+  DM_CHECK_FIELDS(BrakeSweepOptions);
+  DM_CHECK_FIELDS(BrakePoint);
+  DM_CHECK_FIELDS(BrakeIdentification);
+  DM_CHECK_FIELDS(Identification);
+  DM_CHECK_FIELDS(AssistanceStats);
+  DM_CHECK_FIELDS(FallStats);
+  DM_CHECK_FIELDS(TrialResult);
+  DM_CHECK_FIELDS(Participant);
+  DM_CHECK_FIELDS(FidelityRow);
+  DM_CHECK_FIELDS(FallRow);
+#undef DM_CHECK_FIELDS
+}
+
+TEST_CASE("the campaign on the prototype robot is the campaign without a robot", "[robot]") {
+  // `dualmotor campaign` always passes its robot (default: the prototype): the records must be
+  // those of the built-in prototype, bit for bit, for both sets and both laws.
+  const Robot proto = prototype_robot();
+  const Identification& id = prototype_identification();
+  for (CampaignSet set : {CampaignSet::kFalls, CampaignSet::kNormal}) {
+    for (CampaignLaw law : {CampaignLaw::kPaper, CampaignLaw::kPlanner}) {
+      CampaignOptions a;
+      a.set = set;
+      a.law = law;
+      CampaignOptions b = a;
+      b.robot = &proto;
+      for (std::uint64_t i = 0; i < 2; ++i) {
+        const CampaignSample s = make_campaign_sample(a, i);
+        const CampaignRecord ra = run_campaign_sample(a, s, id);
+        const CampaignRecord rb = run_campaign_sample(b, s, id);
+        CHECK(std::memcmp(&ra, &rb, sizeof ra) == 0);
+      }
+    }
   }
 }

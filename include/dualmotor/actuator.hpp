@@ -42,6 +42,23 @@ struct Measurements {
   S force = S(0);                     ///< strap tension from the load cell, >= 0 when taut [N]
   Tick force_stamp = kNoStamp;        ///< time the load cell was sampled [us] (kNoStamp: none)
   std::uint32_t faults = kFaultNone;  ///< FaultFlag bits reported by drivers and transports
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("time", &Measurements::time, "us", "controller clock at this period");
+    v("theta1", &Measurements::theta1, "rad", "EM1 angle, positive lifts");
+    v("theta2", &Measurements::theta2, "rad", "EM2 angle, positive lifts");
+    v("w1", &Measurements::w1, "rad/s", "EM1 speed");
+    v("w2", &Measurements::w2, "rad/s", "EM2 speed");
+    v("encoder_stamp", &Measurements::encoder_stamp, "us",
+      "time at which the encoders were sampled");
+    v("force", &Measurements::force, "N", "strap tension from the load cell, >= 0 when taut");
+    v("force_stamp", &Measurements::force_stamp, "us",
+      "time the load cell was sampled (kNoStamp: none)");
+    v("faults", &Measurements::faults, "-", "FaultFlag bits reported by drivers and transports");
+  }
 };
 
 /// How EM1's driver is commanded.
@@ -59,6 +76,20 @@ struct Command {
   S em2_torque = S(0);                    ///< EM2 torque set-point [N m]
   S brake_torque = S(0);  ///< brake torque the controller wants, >= 0 [N m] (intent, for logs)
   S brake_angle = S(0);   ///< brake servo angle command [rad] (what the servo receives)
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("em1_mode", &Command::em1_mode, "-", "which EM1 set-point is active");
+    v("em1_velocity", &Command::em1_velocity, "rad/s", "EM1 speed set-point (velocity mode)");
+    v("em1_torque", &Command::em1_torque, "N m", "EM1 torque set-point (torque mode)");
+    v("em2_torque", &Command::em2_torque, "N m", "EM2 torque set-point");
+    v("brake_torque", &Command::brake_torque, "N m",
+      "brake torque the controller wants, >= 0 (intent, for logs)");
+    v("brake_angle", &Command::brake_angle, "rad",
+      "brake servo angle command (what the servo receives)");
+  }
 };
 
 /// Result of an actuator I/O call.

@@ -24,6 +24,7 @@
 
 #include "cli/commands.hpp"
 #include "dualmotor_sim/campaign.hpp"
+#include "dualmotor_sim/experiments.hpp"
 #include "dualmotor_sim/identification.hpp"
 
 namespace dualmotor::cli {
@@ -193,7 +194,7 @@ json summarize(const Arm& a, const std::vector<dsim::CampaignRecord>& recs, doub
   return j;
 }
 
-int run(const Args& a) {
+int run(const Args& a, const dsim::Robot& robot) {
   // ---- validation (exit 2, naming the option and its range) ----
   std::string errors;
   auto bad = [&](const std::string& m) { errors += "dualmotor campaign: " + m + "\n"; };
@@ -255,6 +256,7 @@ int run(const Args& a) {
   opt.a_d = a.a_d;
   opt.duration = a.duration;
   opt.early_stop = !a.full_runs;
+  opt.robot = &robot;  // the nominal hardware sampled around (--robot; default: the prototype)
   if (errors.empty()) {
     for (dsim::CampaignLaw l : laws) {
       for (dsim::CampaignDetector d : dets) {
@@ -292,7 +294,9 @@ int run(const Args& a) {
                 dsim::campaign_chunk_name(arm_list[i].set, arm_list[i].law, arm_list[i].det, k)});
     }
   }
-  const json options = json::parse(dsim::campaign_options_json(opt));
+  json options = json::parse(dsim::campaign_options_json(opt));
+  // The robot is part of the options: a resume with another robot file is refused.
+  options["robot"] = json::parse(dsim::robot_to_json(robot));
   json manifest;
   const std::string dir = a.out;
   const std::string manifest_path = dir.empty() ? "" : dir + "/manifest.json";
@@ -345,7 +349,8 @@ int run(const Args& a) {
   }
 
   // ---- run the pending chunks on all cores ----
-  const dsim::Identification& id = dsim::prototype_identification();  // once, before threads
+  // Once, before threads (the prototype's is the cached one).
+  const dsim::Identification id = dsim::robot_identification(robot);
   unsigned threads = a.threads > 0 ? static_cast<unsigned>(a.threads)
                                    : std::max(1u, std::thread::hardware_concurrency());
   std::uint64_t total_runs = 0, pending_runs = 0;
@@ -440,6 +445,7 @@ int run(const Args& a) {
   out["runs"] = total_runs;
   out["runs_computed"] = pending_runs;
   out["chunks_resumed"] = resumed;
+  out["robot"] = robot.name;
   out["threads"] = threads;
   out["wall_time"] = wall;
   out["runs_per_second"] = pending_runs > 0 ? pending_runs / wall : 0.0;
@@ -458,10 +464,11 @@ int run(const Args& a) {
     return 0;
   }
   std::printf(
-      "Fall-safety campaign: %llu runs (%llu computed on %u threads in %.1f s: %.1f runs/s,"
-      " %.1f runs per CPU second), physics %.0f Hz\n\n",
-      static_cast<unsigned long long>(total_runs), static_cast<unsigned long long>(pending_runs),
-      threads, wall, out["runs_per_second"].get<double>(), out["runs_per_cpu_second"].get<double>(),
+      "Fall-safety campaign on robot \"%s\": %llu runs (%llu computed on %u threads in %.1f s: "
+      "%.1f runs/s, %.1f runs per CPU second), physics %.0f Hz\n\n",
+      robot.name.c_str(), static_cast<unsigned long long>(total_runs),
+      static_cast<unsigned long long>(pending_runs), threads, wall,
+      out["runs_per_second"].get<double>(), out["runs_per_cpu_second"].get<double>(),
       opt.physics_rate);
   std::printf("  %-7s %-8s %-12s %9s | %-8s %-8s %-8s %-14s %-14s | %s\n", "set", "law", "detector",
               "assisted", "detected", "kept", "contact", "drop med/p95", "peak a med/p95",
@@ -496,7 +503,7 @@ int run(const Args& a) {
 
 }  // namespace
 
-Runner add_campaign(CLI::App& app) {
+Runner add_campaign(CLI::App& app, const dsim::Robot& robot) {
   auto args = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
       "campaign", "Monte-Carlo fall-safety campaign (falls and normal movements) on all cores");
@@ -530,7 +537,7 @@ Runner add_campaign(CLI::App& app) {
   c->add_flag("--full-runs", args->full_runs, "Simulate every fall to the scenario's end");
   c->add_flag("--json", args->json_out, "Machine-readable summary");
   c->add_flag("--quiet", args->quiet, "No progress on stderr");
-  return [args] { return run(*args); };
+  return [args, &robot] { return run(*args, robot); };
 }
 
 }  // namespace dualmotor::cli

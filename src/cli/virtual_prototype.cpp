@@ -48,7 +48,7 @@ nlohmann::json budget_json(const hw::odrive::LinkBudget& b) {
           {"fits", b.fits}};
 }
 
-int run(const Options& o) {
+int run(const Options& o, const sim::Robot& robot) {
   sim::ScenarioLoad l;
   const bool file =
       o.scenario.find('/') != std::string::npos || o.scenario.find(".json") != std::string::npos;
@@ -74,14 +74,16 @@ int run(const Options& o) {
     return 2;
   }
   sim::SimConfig sc;
-  if (!sim::make_sim_config(s, sim::prototype_sim_config(), sc)) {
+  if (!sim::make_sim_config(s, robot.sim, sc)) {
     std::fprintf(stderr, "dualmotor: virtual-prototype: the scenario's trajectory does not fit\n");
     return 2;
   }
-  LiftConfig<double> lift = sim::lift_config_for(s, sim::prototype_identification());
+  // The robot's identification (the cached prototype one for the prototype) tunes the
+  // friction compensation and the brake calibration, as in `dualmotor trial`.
+  LiftConfig<double> lift = sim::lift_config_for(s, sim::robot_identification(robot), &robot);
   bool preset_brake = false;
   if (!lift.validate().ok()) {
-    lift.brake = LiftConfig<double>::prototype(s.controller.algorithm).brake;
+    lift.brake = robot.lift.brake;  // the robot file's own calibration
     preset_brake = true;
   }
   auto vp = std::make_unique<hw::vp::VirtualPrototype>(s, sc, lift, ro);
@@ -104,6 +106,7 @@ int run(const Options& o) {
   if (o.json) {
     nlohmann::json j;
     j["scenario"] = s.name.data();
+    j["robot"] = robot.name;
     j["duration"] = s.sim.duration;
     j["tty"] = vp->tty();
     j["periods"] = log.periods;
@@ -135,11 +138,12 @@ int run(const Options& o) {
     }
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("Virtual prototype: \"%s\", %.2f s simulated, %ld periods, ODrive on %s\n",
-                s.name.data(), s.sim.duration, log.periods, vp->tty().c_str());
+    std::printf(
+        "Virtual prototype: \"%s\" on robot \"%s\", %.2f s simulated, %ld periods, ODrive on "
+        "%s\n",
+        s.name.data(), robot.name.c_str(), s.sim.duration, log.periods, vp->tty().c_str());
     if (preset_brake)
-      std::printf(
-          "  (brake calibration: the prototype preset; the identified one did not validate)\n");
+      std::printf("  (brake calibration: the robot file's; the identified one did not validate)\n");
     std::printf("Modes:");
     for (const auto& w : switches) std::printf(" %s@%.3f", mode_name(w.mode), w.t);
     std::printf("\n");
@@ -184,7 +188,7 @@ int run(const Options& o) {
 
 }  // namespace
 
-Runner add_virtual_prototype(CLI::App& app) {
+Runner add_virtual_prototype(CLI::App& app, const sim::Robot& robot) {
   auto opt = std::make_shared<Options>();
   auto* c = app.add_subcommand("virtual-prototype",
                                "A scenario through the device protocols on a pseudo-terminal "
@@ -200,7 +204,8 @@ Runner add_virtual_prototype(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--json", opt->json, "Machine-readable output");
   c->add_flag("!--no-compare", opt->compare, "Skip the direct-simulation comparison");
-  return [opt]() { return run(*opt); };
+  // --robot FILE is added by main() (shared with every subcommand) and loaded into `robot`.
+  return [opt, &robot]() { return run(*opt, robot); };
 }
 
 }  // namespace dualmotor::cli

@@ -26,6 +26,7 @@
 #include "dualmotor/sim/scenario.hpp"
 #include "dualmotor/sim/sim_params.hpp"
 #include "dualmotor_sim/identification.hpp"
+#include "dualmotor_sim/robot_io.hpp"
 
 namespace dualmotor::sim {
 
@@ -108,6 +109,9 @@ struct CampaignOptions {
                                          ///< (within the planner's declared 5 % margin)
   double load_cell_fast_fraction = 0.5;  ///< share of samples with an 80 Hz load cell (else 10)
   double encoder_fast_fraction = 0.5;    ///< share of samples with 1 kHz encoders (else 500 Hz)
+  /// The nominal robot the hardware is sampled around (its sim section is the true plant, its
+  /// lift section the controller's configuration); nullptr: the prototype. Not owned.
+  const Robot* robot = nullptr;
 
   /// "" when valid, else one line per problem naming the option and its valid range.
   std::string validate() const;

@@ -45,6 +45,29 @@ struct AssistanceStats {
   long samples_slow_all = 0;  ///< every |v0| < split sample (quiet sitting/standing included)
   double mae_slow_all = 0;    ///< mean error over those [N]
   double force_desired = 0;   ///< the settled set-point (last value) [N]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("samples", &AssistanceStats::samples, "-",
+      "control periods counted (Assistance, set-point settled)");
+    v("mae", &AssistanceStats::mae, "N", "mean |F_meas - F_d| over them");
+    v("rms", &AssistanceStats::rms, "N", "RMS of F_meas - F_d");
+    v("mae_true", &AssistanceStats::mae_true, "N", "mean |F_true - F_d| (true strap tension)");
+    v("max_abs", &AssistanceStats::max_abs, "N", "largest |F_meas - F_d|");
+    v("samples_fast", &AssistanceStats::samples_fast, "-",
+      "of which |v0| >= split speed (standing up / sitting down)");
+    v("mae_fast", &AssistanceStats::mae_fast, "N", "mean error over those");
+    v("samples_slow", &AssistanceStats::samples_slow, "-",
+      "of which |v0| < split speed, between the first and the last fast sample (the walking part "
+      "of the course)");
+    v("mae_slow", &AssistanceStats::mae_slow, "N", "mean error over those");
+    v("samples_slow_all", &AssistanceStats::samples_slow_all, "-",
+      "every |v0| < split sample (quiet sitting/standing included)");
+    v("mae_slow_all", &AssistanceStats::mae_slow_all, "N", "mean error over those");
+    v("force_desired", &AssistanceStats::force_desired, "N", "the settled set-point (last value)");
+  }
 };
 
 /// Fall-arrest statistics of a run, measured as the paper did (§V.B): x from the output height
@@ -65,6 +88,29 @@ struct FallStats {
   bool recovered = false;     ///< FallRecovery ended in Transfer
   double recovery_error = 0;  ///< output height at the end of recovery - detection height [m]
   double recovery_time = 0;   ///< detection -> end of recovery [s]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("detected", &FallStats::detected, "-", "the controller detected a fall");
+    v("fall_time", &FallStats::fall_time, "s", "when the legs gave way (scenario)");
+    v("detect_time", &FallStats::detect_time, "s", "detection time");
+    v("detect_speed", &FallStats::detect_speed, "m/s", "|v0| at detection (encoders)");
+    v("detect_height", &FallStats::detect_height, "m", "output position at detection (encoders)");
+    v("distance", &FallStats::distance, "m", "x: detection height - lowest height");
+    v("mean_decel", &FallStats::mean_decel, "m/s^2", "a = v_i^2 / (2 x)");
+    v("mean_force", &FallStats::mean_force, "N", "F = m (g + a)");
+    v("peak_decel", &FallStats::peak_decel, "m/s^2",
+      "largest upward body acceleration (20 ms average)");
+    v("peak_force", &FallStats::peak_force, "N", "largest true strap tension during the arrest");
+    v("stop_time", &FallStats::stop_time, "s", "detection -> lowest point");
+    v("contact", &FallStats::contact, "-", "the body reached the floor/contact during the arrest");
+    v("recovered", &FallStats::recovered, "-", "FallRecovery ended in Transfer");
+    v("recovery_error", &FallStats::recovery_error, "m",
+      "output height at the end of recovery - detection height");
+    v("recovery_time", &FallStats::recovery_time, "s", "detection -> end of recovery");
+  }
 };
 
 /// Summary of one scenario run.
@@ -81,6 +127,24 @@ struct TrialResult {
   std::string last_refusal;                    ///< the controller's message for the last one
   bool fault = false;                          ///< the controller ended in or passed through Fault
   std::string fault_message;                   ///< why
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("scenario", &TrialResult::scenario, "-", "scenario name");
+    v("mass", &TrialResult::mass, "kg", "patient mass");
+    v("algorithm", &TrialResult::algorithm, "-", "assistance controller");
+    v("duration", &TrialResult::duration, "s", "simulated time");
+    v("wall_time", &TrialResult::wall_time, "s", "computing time");
+    v("mode_time", &TrialResult::mode_time, "s", "time in each Mode");
+    v("assistance", &TrialResult::assistance, "-", "force tracking");
+    v("fall", &TrialResult::fall, "-", "fall arrest (when a fall phase exists)");
+    v("refusals", &TrialResult::refusals, "-", "operator requests the controller refused");
+    v("last_refusal", &TrialResult::last_refusal, "-", "the controller's message for the last one");
+    v("fault", &TrialResult::fault, "-", "the controller ended in or passed through Fault");
+    v("fault_message", &TrialResult::fault_message, "-", "why");
+  }
 };
 
 /// Options of run_trial().
@@ -103,6 +167,18 @@ struct Participant {
   double sit_duration = 2.0;  ///< stand-to-sit time [s]
   double walk_speed = 0.7;    ///< gait speed [m/s]
   double amplitude = 0.022;   ///< vertical CoM oscillation, half peak-to-peak [m]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("mass", &Participant::mass, "kg", "body mass");
+    v("seed", &Participant::seed, "-", "sensor-noise seed");
+    v("sts_duration", &Participant::sts_duration, "s", "sit-to-stand time");
+    v("sit_duration", &Participant::sit_duration, "s", "stand-to-sit time");
+    v("walk_speed", &Participant::walk_speed, "m/s", "gait speed");
+    v("amplitude", &Participant::amplitude, "m", "vertical CoM oscillation, half peak-to-peak");
+  }
 };
 
 /// `n` participants with masses spread over 45-100 kg (like the paper's 8 adults) and
@@ -122,6 +198,20 @@ struct FidelityRow {
   double paper_fast = 0;          ///< the paper's value (NaN for the combination) [N]
   double paper_slow = 0;          ///< the paper's value [N]
   std::vector<TrialResult> runs;  ///< per participant
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("algorithm", &FidelityRow::algorithm, "-", "the controller");
+    v("fast", &FidelityRow::fast, "N", "standing/sitting MAE, mean over participants");
+    v("slow", &FidelityRow::slow, "N", "walking MAE, mean over participants");
+    v("fast_sd", &FidelityRow::fast_sd, "N", "standard deviation over participants");
+    v("slow_sd", &FidelityRow::slow_sd, "N", "standard deviation over participants");
+    v("paper_fast", &FidelityRow::paper_fast, "N", "the paper's value (NaN for the combination)");
+    v("paper_slow", &FidelityRow::paper_slow, "N", "the paper's value");
+    v("runs", &FidelityRow::runs, "-", "per participant");
+  }
 };
 
 /// Options of run_fidelity().
@@ -156,6 +246,25 @@ struct FallRow {
   double F = 0;                                  ///< `m (g + a)` [N]
   double paper_a = 0, paper_x = 0, paper_F = 0;  ///< the paper's measured values
   FallStats stats;                               ///< everything measured
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("mass", &FallRow::mass, "kg", "mass");
+    v("test", &FallRow::test, "-", "\"max force\", \"2 m/s^2\", \"1 m/s^2\"");
+    v("a_d", &FallRow::a_d, "m/s^2", "desired deceleration (0 for max force)");
+    v("theory_a", &FallRow::theory_a, "m/s^2", "theoretical deceleration");
+    v("theory_x", &FallRow::theory_x, "m", "`v^2 / (2 a)` with v = 0.90 m/s");
+    v("theory_F", &FallRow::theory_F, "N", "`m (g + a)`");
+    v("a", &FallRow::a, "m/s^2", "measured `v_i^2 / (2 x)`");
+    v("x", &FallRow::x, "m", "measured distance");
+    v("F", &FallRow::F, "N", "`m (g + a)`");
+    v("paper_a", &FallRow::paper_a, "m/s^2", "the paper's measured deceleration");
+    v("paper_x", &FallRow::paper_x, "m", "the paper's measured distance");
+    v("paper_F", &FallRow::paper_F, "N", "the paper's measured force");
+    v("stats", &FallRow::stats, "-", "everything measured");
+  }
 };
 
 /// Options of run_fall_table().

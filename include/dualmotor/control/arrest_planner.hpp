@@ -270,6 +270,34 @@ struct ArrestPlan {
   S stop_time = S(0);                 ///< predicted time from now to the stop [s]
   S budget_left = S(0);               ///< budget - distance_margin - height_lost [m]
   S planning_mass = S(0);             ///< `m (1 + mass_margin)` [kg]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("status", &ArrestPlan::status, "-", "see ArrestStatus");
+    v("a_d", &ArrestPlan::a_d, "m/s^2",
+      "planned deceleration (negative: the full capacity does not even hold the weight)");
+    v("a_required", &ArrestPlan::a_required, "m/s^2",
+      "lowest deceleration that keeps the budget (before a_min), +inf when none within limits "
+      "does");
+    v("a_max", &ArrestPlan::a_max, "m/s^2", "most the planner may use, min(a_absolute, capacity)");
+    v("force_target", &ArrestPlan::force_target, "N",
+      "strap force for a_d, `m_p g + (m_p + moving_mass) a_d`");
+    v("brake_torque", &ArrestPlan::brake_torque, "N m",
+      "brake torque to command now, in [0, brake_torque_max]");
+    v("brake_force", &ArrestPlan::brake_force, "N", "that torque at the strap");
+    v("em2_force", &ArrestPlan::em2_force, "N",
+      "EM2's share now, `clamp(force_target - brake force, 0, peak)`");
+    v("em2_torque", &ArrestPlan::em2_torque, "N m", "EM2 torque for that share, >= 0 (lifting)");
+    v("stop_distance", &ArrestPlan::stop_distance, "m",
+      "predicted height lost from now to the stop (+inf: never)");
+    v("stop_distance_from_onset", &ArrestPlan::stop_distance_from_onset, "m",
+      "height_lost + stop_distance");
+    v("stop_time", &ArrestPlan::stop_time, "s", "predicted time from now to the stop");
+    v("budget_left", &ArrestPlan::budget_left, "m", "budget - distance_margin - height_lost");
+    v("planning_mass", &ArrestPlan::planning_mass, "kg", "`m (1 + mass_margin)`");
+  }
 };
 
 /// Mutable state of ArrestPlanner.

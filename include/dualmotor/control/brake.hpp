@@ -63,6 +63,16 @@ template <typename S = double>
 struct ServoPulse {
   S pulse_us = S(0);     ///< pulse width to send [us], within [pulse_min_us, pulse_max_us]
   bool limited = false;  ///< true when the requested angle was outside [0, angle_range] or NaN
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("pulse_us", &ServoPulse::pulse_us, "us",
+      "pulse width to send, within [pulse_min_us, pulse_max_us]");
+    v("limited", &ServoPulse::limited, "-",
+      "true when the requested angle was outside [0, angle_range] or NaN");
+  }
 };
 
 /// Result of the inverse calibration map `angle_for(tau_B)`.
@@ -71,6 +81,17 @@ struct BrakeAngle {
   S angle = S(0);          ///< servo angle to command [rad], within [angle_open, angle_max]
   bool saturated = false;  ///< true when tau_B exceeded the capacity (angle_max commanded)
   bool invalid = false;    ///< true when tau_B was NaN (angle_max commanded: fail closed)
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("angle", &BrakeAngle::angle, "rad", "servo angle to command, within [angle_open, angle_max]");
+    v("saturated", &BrakeAngle::saturated, "-",
+      "true when tau_B exceeded the capacity (angle_max commanded)");
+    v("invalid", &BrakeAngle::invalid, "-",
+      "true when tau_B was NaN (angle_max commanded: fail closed)");
+  }
 };
 
 /// Linear brake calibration `tau_B = k (angle - angle_contact)` on [angle_contact, angle_max].
@@ -192,6 +213,21 @@ struct BrakeFit {
   std::size_t used = 0;    ///< number of samples used (those with torque > min_torque)
   bool ok = false;         ///< false when fewer than 2 usable samples, a degenerate spread of
                            ///< angles, a non-positive slope or non-finite data
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("k", &BrakeFit::k, "N m/rad", "fitted slope");
+    v("angle_contact", &BrakeFit::angle_contact, "rad",
+      "fitted contact angle, where the line crosses zero torque");
+    v("rms_residual", &BrakeFit::rms_residual, "N m",
+      "RMS of the torque residuals of the samples used");
+    v("used", &BrakeFit::used, "-", "number of samples used (those with torque > min_torque)");
+    v("ok", &BrakeFit::ok, "-",
+      "false when fewer than 2 usable samples, a degenerate spread of angles, a non-positive slope "
+      "or non-finite data");
+  }
 };
 
 /// Least-squares fit of `tau = k (angle - angle_contact)` to a calibration sweep (angles and

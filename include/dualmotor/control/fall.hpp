@@ -64,6 +64,19 @@ struct FallDetection {
   Tick crossing_time = 0;  ///< time of the first sample below -v_detect of that run [us]
   S speed = S(0);          ///< output speed at detection, < 0 (downward) [m/s]
   S height = S(0);         ///< output position x0 at detection [m]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("detected", &FallDetection::detected, "-",
+      "true once a fall was detected (latched until reset())");
+    v("time", &FallDetection::time, "us", "time of detection (debounce complete)");
+    v("crossing_time", &FallDetection::crossing_time, "us",
+      "time of the first sample below -v_detect of that run");
+    v("speed", &FallDetection::speed, "m/s", "output speed at detection, < 0 (downward)");
+    v("height", &FallDetection::height, "m", "output position x0 at detection");
+  }
 };
 
 /// Detects a fall: the output moves down faster than `v_detect`, debounced.
@@ -157,6 +170,22 @@ struct BrakeLawOutput {
   S torque_wanted = S(0);  ///< `(r/R2) m (g + a_d)` before limiting [N m]
   bool saturated = false;  ///< true when the law asked for more than brake.max_torque
   bool invalid = false;    ///< true when the mass was not finite or <= 0 (max torque applied)
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("torque", &BrakeLawOutput::torque, "N m",
+      "brake torque to apply, within [0, brake.max_torque]");
+    v("force", &BrakeLawOutput::force, "N", "strap force that torque holds, `R2 torque / r`");
+    v("force_desired", &BrakeLawOutput::force_desired, "N", "`m (g + a_d)` before limiting");
+    v("torque_wanted", &BrakeLawOutput::torque_wanted, "N m",
+      "`(r/R2) m (g + a_d)` before limiting");
+    v("saturated", &BrakeLawOutput::saturated, "-",
+      "true when the law asked for more than brake.max_torque");
+    v("invalid", &BrakeLawOutput::invalid, "-",
+      "true when the mass was not finite or <= 0 (max torque applied)");
+  }
 };
 
 /// Brake-force law `tau_B = (r/R2) m (g + a_d)`: the torque that decelerates a patient of mass
@@ -314,6 +343,16 @@ struct FallArrestInput {
   /// The controller's one servo estimate (before this period's command). nullptr (the block
   /// used on its own): FallArrest keeps its own estimate, starting open at start().
   const ServoTracker<S>* servo = nullptr;
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("v0", &FallArrestInput::v0, "m/s", "output speed");
+    v("w1", &FallArrestInput::w1, "rad/s", "EM1 speed");
+    v("w2", &FallArrestInput::w2, "rad/s", "EM2 speed");
+    v("x0", &FallArrestInput::x0, "m", "output position (planner: height lost since detection)");
+  }
 };
 
 /// Commands and internal signals of FallArrest for one period.
@@ -333,6 +372,32 @@ struct FallArrestOutput {
   bool brake_saturated = false;        ///< the law asked for more than the brake can give
   ArrestPlan<S> plan{};                ///< planner law: this period's plan (status kInvalidInput
                                        ///< and zeros with the paper law)
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("em1_velocity", &FallArrestOutput::em1_velocity, "rad/s", "EM1 speed set-point");
+    v("em2_torque", &FallArrestOutput::em2_torque, "N m", "EM2 torque, within +-em2.peak_torque");
+    v("em2_torque_request", &FallArrestOutput::em2_torque_request, "N m",
+      "feedforward + `k (v_ref - v0)` before the limit");
+    v("em2_feedforward", &FallArrestOutput::em2_feedforward, "N m",
+      "the feedforward part of the request");
+    v("brake_torque_estimate", &FallArrestOutput::brake_torque_estimate, "N m",
+      "brake torque at the servo's estimated angle");
+    v("brake_torque", &FallArrestOutput::brake_torque, "N m", "brake torque wanted");
+    v("brake_angle", &FallArrestOutput::brake_angle, "rad", "servo angle for it");
+    v("v_ref", &FallArrestOutput::v_ref, "m/s",
+      "EM2 loop's speed reference (HandOver: EM1 ramp's)");
+    v("phase", &FallArrestOutput::phase, "-", "phase after this period");
+    v("phase_changed", &FallArrestOutput::phase_changed, "-",
+      "true in the period a new phase was entered");
+    v("em2_saturated", &FallArrestOutput::em2_saturated, "-", "EM2 torque limited this period");
+    v("brake_saturated", &FallArrestOutput::brake_saturated, "-",
+      "the law asked for more than the brake can give");
+    v("plan", &FallArrestOutput::plan, "-",
+      "planner law: this period's plan (status kInvalidInput and zeros with the paper law)");
+  }
 };
 
 /// The arrest sequence (paper §IV.C), one block: Braking (brake at the law's torque, EM2 speed

@@ -29,6 +29,14 @@ template <typename S = double>
 struct FirstOrderConfig {
   S cutoff = S(10);  ///< cut-off frequency fc [Hz], > 0; time constant 1/(2 pi fc)
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("cutoff", &FirstOrderConfig::cutoff, "Hz",
+      "cut-off frequency fc, > 0; time constant 1/(2 pi fc)");
+  }
+
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.positive(section, "cutoff", cutoff);
@@ -98,6 +106,14 @@ class LowPass1 {
 template <typename S = double>
 struct DerivativeConfig {
   S time_constant = S(0.01);  ///< filter time constant tau [s], >= 0 (0 = backward difference)
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("time_constant", &DerivativeConfig::time_constant, "s",
+      "filter time constant tau, >= 0 (0 = backward difference)");
+  }
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
@@ -239,6 +255,15 @@ template <typename S = double>
 struct SecondOrderConfig {
   S cutoff = S(10);                       ///< natural frequency fc [Hz], > 0
   S damping = S(0.70710678118654752440);  ///< damping ratio zeta (0, 10]; 1/sqrt(2) = Butterworth
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("cutoff", &SecondOrderConfig::cutoff, "Hz", "natural frequency fc, > 0");
+    v("damping", &SecondOrderConfig::damping, "-",
+      "damping ratio zeta (0, 10]; 1/sqrt(2) = Butterworth");
+  }
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {

@@ -39,6 +39,22 @@ struct ForceControlInput {
   S v0 = S(0);              ///< output (strap) speed [m/s]
   S w1 = S(0);              ///< EM1 speed [rad/s]
   S w2 = S(0);              ///< EM2 speed [rad/s]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("force_desired", &ForceControlInput::force_desired, "N",
+      "desired strap force F_d (the unloading force)");
+    v("force_measured", &ForceControlInput::force_measured, "N", "newest load-cell value");
+    v("force_age", &ForceControlInput::force_age, "s",
+      "age of that value, `time - force_stamp` (>= 0)");
+    v("force_new", &ForceControlInput::force_new, "-",
+      "true on the first period in which this value is seen");
+    v("v0", &ForceControlInput::v0, "m/s", "output (strap) speed");
+    v("w1", &ForceControlInput::w1, "rad/s", "EM1 speed");
+    v("w2", &ForceControlInput::w2, "rad/s", "EM2 speed");
+  }
 };
 
 /// Outputs of a force controller for one control period.
@@ -54,6 +70,29 @@ struct ForceControlOutput {
   bool force_stale = false;       ///< a new load-cell sample was older than max_force_age
                                   ///< (ignored; the last correction is held)
   bool feedback_updated = false;  ///< the PID/DOB consumed a load-cell sample this period
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("em2_torque", &ForceControlOutput::em2_torque, "N m",
+      "EM2 torque command, within the configured limit");
+    v("em1_velocity", &ForceControlOutput::em1_velocity, "rad/s",
+      "EM1 speed set-point (0 unless the offset is used)");
+    v("friction_torque", &ForceControlOutput::friction_torque, "N m",
+      "friction compensation included in em2_torque");
+    v("feedback_force", &ForceControlOutput::feedback_force, "N",
+      "PID correction or DOB estimate d_hat, at the strap");
+    v("saturated", &ForceControlOutput::saturated, "-",
+      "true when em2_torque was limited this period");
+    v("invalid_input", &ForceControlOutput::invalid_input, "-",
+      "a non-finite input or dt, or an invalid configuration: safe output (no correction, no "
+      "friction term), state held");
+    v("force_stale", &ForceControlOutput::force_stale, "-",
+      "a new load-cell sample was older than max_force_age (ignored; the last correction is held)");
+    v("feedback_updated", &ForceControlOutput::feedback_updated, "-",
+      "the PID/DOB consumed a load-cell sample this period");
+  }
 };
 
 /// Load-cell feedback of a ForceController.

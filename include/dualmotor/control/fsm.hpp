@@ -229,6 +229,18 @@ struct Refusal {
   float limit = 0.0f;                     ///< the limit it violated (upper end for ranges)
   float lo = 0.0f;                        ///< lower end, for range refusals (per code)
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("code", &Refusal::code, "-", "reason");
+    v("event", &Refusal::event, "-", "the refused event");
+    v("mode", &Refusal::mode, "-", "the mode it was refused in");
+    v("value", &Refusal::value, "-", "the offending quantity (units per code: N, kg, m/s)");
+    v("limit", &Refusal::limit, "-", "the limit it violated (upper end for ranges)");
+    v("lo", &Refusal::lo, "-", "lower end, for range refusals (per code)");
+  }
+
   /// True when this is a refusal (code != kNone).
   constexpr bool refused() const noexcept { return code != RefusalCode::kNone; }
 
@@ -338,6 +350,17 @@ struct FsmLimits {
   S mass_max = S(272);          ///< min(FsmConfig::mass_max, HF max force / g) [kg]
   S g = kGravity<S>;            ///< gravitational acceleration (the actuator's) [m/s^2]
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("hs_capacity", &FsmLimits::hs_capacity, "N", "HS line's continuous force R2 tau2_cont / r");
+    v("hold_capacity", &FsmLimits::hold_capacity, "N", "min(HF max force, static brake force)");
+    v("brake_force", &FsmLimits::brake_force, "N", "kinetic brake force R2 tau_B,max / r");
+    v("mass_max", &FsmLimits::mass_max, "kg", "min(FsmConfig::mass_max, HF max force / g)");
+    v("g", &FsmLimits::g, "m/s^2", "gravitational acceleration (the actuator's)");
+  }
+
   /// Limits for actuator `p` and tuning `cfg`. HS capacity uses EM2's CONTINUOUS torque: the
   /// strap load in Assistance is held for minutes, and the peak torque is only available for
   /// short transients.
@@ -371,6 +394,29 @@ struct GuardInputs {
   bool arrest_feasible = true;  ///< a fall of `mass` can be arrested within the budget
   S arrest_distance = S(0);     ///< distance it would need at the tolerable deceleration [m]
   S arrest_max_mass = S(0);     ///< largest mass that can be arrested within the budget [kg]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("strap_force", &GuardInputs::strap_force, "N", "newest load-cell value");
+    v("v0", &GuardInputs::v0, "m/s", "output speed");
+    v("mass", &GuardInputs::mass, "kg", "patient mass in use");
+    v("mass_known", &GuardInputs::mass_known, "-",
+      "true when `mass` comes from a valid weighing or entry");
+    v("value", &GuardInputs::value, "kg", "the request's value (unloading force [N], mass)");
+    v("fault_present", &GuardInputs::fault_present, "-", "the safety monitor still sees a cause");
+    v("fault_value", &GuardInputs::fault_value, "-", "that cause's value (for the message)");
+    v("fault_limit", &GuardInputs::fault_limit, "-", "that cause's limit (for the message)");
+    v("arrest_checked", &GuardInputs::arrest_checked, "-",
+      "the fall-arrest interlock evaluated `mass` (see below)");
+    v("arrest_feasible", &GuardInputs::arrest_feasible, "-",
+      "a fall of `mass` can be arrested within the budget");
+    v("arrest_distance", &GuardInputs::arrest_distance, "m",
+      "distance it would need at the tolerable deceleration");
+    v("arrest_max_mass", &GuardInputs::arrest_max_mass, "kg",
+      "largest mass that can be arrested within the budget");
+  }
 };
 
 /// Result of ModeFsm::handle().
@@ -379,6 +425,16 @@ struct FsmOutcome {
   Mode from = Mode::kTransfer;  ///< mode before
   Mode to = Mode::kTransfer;    ///< mode after (== from when refused)
   Refusal refusal{};            ///< why not (code kNone when accepted)
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("accepted", &FsmOutcome::accepted, "-", "the transition was taken");
+    v("from_mode", &FsmOutcome::from, "-", "mode before");
+    v("to_mode", &FsmOutcome::to, "-", "mode after (== from when refused)");
+    v("refusal", &FsmOutcome::refusal, "-", "why not (code kNone when accepted)");
+  }
 };
 
 /// The mode state machine: looks the (mode, event) pair up in kTransitions, evaluates the guard

@@ -45,6 +45,17 @@ struct OperatorInput {
   S value = S(0);                    ///< the request's value (N or kg), see Request
   S jog = S(0);  ///< Transfer dead-man jog in [-1, 1] (fraction of transfer_speed, + = up);
                  ///< used while no Up/Down is latched; outside the range it is limited
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("request", &OperatorInput::request, "-", "request, handled once in the period it is given");
+    v("value", &OperatorInput::value, "-", "the request's value (N or kg), see Request");
+    v("jog", &OperatorInput::jog, "-",
+      "Transfer dead-man jog in [-1, 1] (fraction of transfer_speed, + = up); used while no "
+      "Up/Down is latched; outside the range it is limited");
+  }
 };
 
 /// Where the patient mass in use comes from.
@@ -93,6 +104,57 @@ struct LiftStatus {
   S recovery_target = S(0);             ///< FallRecovery target height [m]
   bool engaging = false;                ///< a mode change's brake sequence is in progress
   std::uint32_t saturation = kSatNone;  ///< SaturationFlag bits of this period
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("mode", &LiftStatus::mode, "-", "mode after this period");
+    v("controller", &LiftStatus::controller, "-", "configured assistance algorithm");
+    v("config_valid", &LiftStatus::config_valid, "-",
+      "false: the constructor's config was invalid (Fault)");
+    v("fault", &LiftStatus::fault, "-", "latched fault (cause, value, limit)");
+    v("fault_present", &LiftStatus::fault_present, "-", "the safety check failed this period");
+    v("power_loss_hazard", &LiftStatus::power_loss_hazard, "-",
+      "power loss with a brake that opens without power");
+    v("brake_holds_without_power", &LiftStatus::brake_holds_without_power, "-",
+      "BrakeParams::normally_closed");
+    v("refusal", &LiftStatus::refusal, "-", "the last refused request (kept until the next one)");
+    v("request_accepted", &LiftStatus::request_accepted, "-", "this period's request was accepted");
+    v("patient_mass", &LiftStatus::patient_mass, "kg", "patient mass in use");
+    v("mass_valid", &LiftStatus::mass_valid, "-", "the mass is known");
+    v("mass_source", &LiftStatus::mass_source, "-", "where it comes from");
+    v("weighing", &LiftStatus::weighing, "-", "the weighing block's current result");
+    v("time", &LiftStatus::time, "us", "measurement time of this period");
+    v("x0", &LiftStatus::x0, "m", "output position relative to reset");
+    v("v0", &LiftStatus::v0, "m/s", "output speed");
+    v("force_desired", &LiftStatus::force_desired, "N",
+      "unloading force set-point in use (ramped)");
+    v("force_target", &LiftStatus::force_target, "N", "unloading force requested");
+    v("force_measured", &LiftStatus::force_measured, "N", "load-cell value");
+    v("em2_torque", &LiftStatus::em2_torque, "N m", "EM2 torque commanded");
+    v("em2_friction_torque", &LiftStatus::em2_friction_torque, "N m",
+      "Assistance: friction compensation part");
+    v("em2_feedback_force", &LiftStatus::em2_feedback_force, "N",
+      "Assistance: PID correction / DOB estimate");
+    v("em2_feedforward", &LiftStatus::em2_feedforward, "N m", "FallArrest: EM2 feedforward part");
+    v("v_ref", &LiftStatus::v_ref, "m/s", "FallArrest: EM2 loop speed reference");
+    v("brake_torque_desired", &LiftStatus::brake_torque_desired, "N m", "brake torque intent");
+    v("brake_angle_estimate", &LiftStatus::brake_angle_estimate, "rad",
+      "servo angle estimate (rate-limited commands)");
+    v("fall_phase", &LiftStatus::fall_phase, "-", "arrest phase");
+    v("detection", &LiftStatus::detection, "-", "the last fall detection (kept until reset())");
+    v("detection_rule", &LiftStatus::detection_rule, "-", "the rule that fired it");
+    v("detection_height_lost", &LiftStatus::detection_height_lost, "m",
+      "height lost from the fall's onset to the detection");
+    v("arrest_status", &LiftStatus::arrest_status, "-", "planner law: this period's plan");
+    v("arrest_a_d", &LiftStatus::arrest_a_d, "m/s^2", "planner law: planned deceleration");
+    v("arrest_stop_distance", &LiftStatus::arrest_stop_distance, "m",
+      "planner law: predicted stop from the onset");
+    v("recovery_target", &LiftStatus::recovery_target, "m", "FallRecovery target height");
+    v("engaging", &LiftStatus::engaging, "-", "a mode change's brake sequence is in progress");
+    v("saturation", &LiftStatus::saturation, "-", "SaturationFlag bits of this period");
+  }
 };
 
 /// The lift controller (SPEC §5 "Lift controller").

@@ -89,6 +89,19 @@ struct PidOutput {
   bool saturated = false;       ///< the output was limited this step
   bool input_rejected = false;  ///< non-finite input, dt <= 0 or overflow: state held and the
                                 ///< previous output returned
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("output", &PidOutput::output, "u", "limited output `clamp(ff + p + i + d)`");
+    v("p", &PidOutput::p, "u", "proportional term `kp e`");
+    v("i", &PidOutput::i, "u", "integrator state after the step");
+    v("d", &PidOutput::d, "u", "derivative term `-kd dy/dt` (filtered)");
+    v("saturated", &PidOutput::saturated, "-", "the output was limited this step");
+    v("input_rejected", &PidOutput::input_rejected, "-",
+      "non-finite input, dt <= 0 or overflow: state held and the previous output returned");
+  }
 };
 
 /// PID with feedforward:

@@ -129,6 +129,18 @@ struct SafetyFault {
   float limit = 0.0f;  ///< the limit (or, for kEncoderStale, the period count)
   std::uint32_t faults = 0;  ///< FaultFlag bits (kDeviceFault)
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("cause", &SafetyFault::cause, "-", "why");
+    v("field", &SafetyFault::field, "-", "which measurement");
+    v("value", &SafetyFault::value, "s",
+      "offending value (speed [rad/s], force [N], age or clock step, ...)");
+    v("limit", &SafetyFault::limit, "-", "the limit (or, for kEncoderStale, the period count)");
+    v("faults", &SafetyFault::faults, "-", "FaultFlag bits (kDeviceFault)");
+  }
+
   /// True when there is a fault.
   constexpr bool active() const noexcept { return cause != FaultCause::kNone; }
 

@@ -66,6 +66,18 @@ struct WeighingResult {
   S force_sd = S(0);    ///< sample standard deviation of them [N]
   int samples = 0;      ///< samples in the average [-]
   S still_time = S(0);  ///< how long the output has been still [s]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("valid", &WeighingResult::valid, "-", "enough still, consistent samples averaged");
+    v("mass", &WeighingResult::mass, "kg", "`F_avg / g - tare_mass` (meaningful when valid)");
+    v("force_mean", &WeighingResult::force_mean, "N", "mean of the averaged samples");
+    v("force_sd", &WeighingResult::force_sd, "N", "sample standard deviation of them");
+    v("samples", &WeighingResult::samples, "-", "samples in the average");
+    v("still_time", &WeighingResult::still_time, "s", "how long the output has been still");
+  }
 };
 
 /// Weighs the patient: averages the NEW load-cell samples taken while the output has been still

@@ -18,6 +18,16 @@ struct DynamicsInput {
   S tau2 = S(0);       ///< EM2 motor torque [N m]
   S tau_brake = S(0);  ///< brake torque magnitude (>= 0), opposes w2 [N m]
   S force = S(0);      ///< strap tension F_m (acts downward on the drum) [N]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("tau1", &DynamicsInput::tau1, "N m", "EM1 motor torque");
+    v("tau2", &DynamicsInput::tau2, "N m", "EM2 motor torque");
+    v("tau_brake", &DynamicsInput::tau_brake, "N m", "brake torque magnitude (>= 0), opposes w2");
+    v("force", &DynamicsInput::force, "N", "strap tension F_m (acts downward on the drum)");
+  }
 };
 
 /// The lumped 2-DOF model with states `q = (v0, w1)` and `w2 = R2 (v0/r - w1/R1)`:

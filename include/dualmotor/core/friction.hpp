@@ -95,6 +95,15 @@ struct CoulombViscous {
   S b = S(6e-4);   ///< viscous coefficient [N m s/rad]
   S w_s = S(0);    ///< smoothing speed [rad/s]; 0 = exact sign
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("Fc", &CoulombViscous::Fc, "N m", "Coulomb torque");
+    v("b", &CoulombViscous::b, "N m s/rad", "viscous coefficient");
+    v("w_s", &CoulombViscous::w_s, "rad/s", "smoothing speed; 0 = exact sign");
+  }
+
   /// Friction torque at speed `w` [rad/s]; `load` is unused [N m]. @rt_safe
   S torque(S w, S /*load*/) const noexcept {
     const S s = w_s > S(0) ? std::tanh(w / w_s) : sign(w);
@@ -133,6 +142,18 @@ struct Stribeck {
   S delta = S(2);    ///< Stribeck exponent [-] (2 = Gaussian, as in LuGre)
   S b = S(6e-4);     ///< viscous coefficient [N m s/rad]
   S mu_load = S(0);  ///< dry torque per newton of load, added to Fc and Fs [N m/N]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("Fc", &Stribeck::Fc, "N m", "Coulomb (kinetic) torque at zero load");
+    v("Fs", &Stribeck::Fs, "N m", "static (breakaway) torque at zero load, >= Fc");
+    v("ws", &Stribeck::ws, "rad/s", "Stribeck speed");
+    v("delta", &Stribeck::delta, "-", "Stribeck exponent (2 = Gaussian, as in LuGre)");
+    v("b", &Stribeck::b, "N m s/rad", "viscous coefficient");
+    v("mu_load", &Stribeck::mu_load, "N m/N", "dry torque per newton of load, added to Fc and Fs");
+  }
 
   /// Friction torque at speed `w` [rad/s] under load `load` [N]. @rt_safe
   S torque(S w, S load) const noexcept {
@@ -317,6 +338,21 @@ struct FitResult {
   S std_error_d = S(0);      ///< standard error of d [N m/N]
   bool ok = false;  ///< false: fewer than 3 samples, a non-finite sample, w_s <= 0, or the data
                     ///< do not determine b, c, d (e.g. all loads equal, all speeds ~0)
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("params", &FitResult::params, "-", "fitted b, c, d (w_s as given); not clamped to >= 0");
+    v("rms_residual", &FitResult::rms_residual, "N m", "root-mean-square residual of the fit");
+    v("std_error_b", &FitResult::std_error_b, "N m s/rad",
+      "standard error of b (1 sigma, from the residual)");
+    v("std_error_c", &FitResult::std_error_c, "N m", "standard error of c");
+    v("std_error_d", &FitResult::std_error_d, "N m/N", "standard error of d");
+    v("ok", &FitResult::ok, "-",
+      "false: fewer than 3 samples, a non-finite sample, w_s <= 0, or the data do not determine b, "
+      "c, d (e.g. all loads equal, all speeds ~0)");
+  }
 };
 
 /// Least-squares fit of the paper's model `tau = (b|w| + c + d|F|) tanh(w/w_s)` to `n` samples

@@ -80,6 +80,23 @@ struct Phase {
   double residual_support = 0.3;         ///< fall: leg force at the instant / body weight [-]
   double residual_time_constant = 0.15;  ///< fall: decay time of that leg force [s]
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("kind", &Phase::kind, "-", "what happens");
+    v("duration", &Phase::duration, "s", "length of the phase (walk: computed)");
+    v("height", &Phase::height, "m", "rise/descent (move: signed change) of the CoM");
+    v("distance", &Phase::distance, "m", "walk: distance walked");
+    v("speed", &Phase::speed, "m/s", "walk: gait speed (horizontal)");
+    v("step_length", &Phase::step_length, "m", "walk: step length; step frequency = speed / it");
+    v("amplitude", &Phase::amplitude, "m", "walk: vertical CoM oscillation, half peak-to-peak");
+    v("residual_support", &Phase::residual_support, "-",
+      "fall: leg force at the instant / body weight");
+    v("residual_time_constant", &Phase::residual_time_constant, "s",
+      "fall: decay time of that leg force");
+  }
+
   /// Length of the phase [s]: `duration`, or `distance / speed` for a walk.
   double length() const noexcept {
     return kind == PhaseKind::kWalk ? (speed > 0.0 ? distance / speed : 0.0) : duration;
@@ -172,6 +189,15 @@ struct OperatorEvent {
   OperatorAction action = OperatorAction::kAssist;  ///< what happens
   double value = 0.0;  ///< force [N], speed [m/s] or mass [kg], by action (else unused)
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("time", &OperatorEvent::time, "s", "when it happens");
+    v("action", &OperatorEvent::action, "-", "what happens");
+    v("value", &OperatorEvent::value, "-", "force [N], speed [m/s] or mass [kg], by action");
+  }
+
   /// Appends every invalid field (prefix `section`, e.g. "events[1]").
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "time", time, 0.0, 3600.0);
@@ -199,6 +225,25 @@ struct PatientSpec {
                                       ///< weight (the patient hangs in the harness, e.g. to be
                                       ///< weighed in Transfer before assistance starts)
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("mass", &PatientSpec::mass, "kg", "body mass");
+    v("initial_height", &PatientSpec::initial_height, "m",
+      "CoM height at t = 0 (0.58 seated, 0.98 standing)");
+    v("hanging", &PatientSpec::hanging, "-",
+      "true: a free body from t = 0 (resting on the contact or in the harness; a weight test); "
+      "false: follows the phases");
+    v("contact_height", &PatientSpec::contact_height, "m",
+      "CoM height at which floor/seat/bed contact starts");
+    v("contact", &PatientSpec::contact, "-",
+      "false: no contact at all (a weight hanging in the air)");
+    v("initial_strap_force", &PatientSpec::initial_strap_force, "N",
+      "strap tension at t = 0; < 0: the whole body weight (the patient hangs in the harness, e.g. "
+      "to be weighed in Transfer before assistance starts)");
+  }
+
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "mass", mass, 20.0, 300.0);
@@ -219,6 +264,19 @@ struct ControllerSpec {
   bool fall_max_force = false;     ///< true: brake at its maximum instead of the law
   double fall_detect_speed = 0.9;  ///< downward speed that signals a fall [m/s]
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("algorithm", &ControllerSpec::algorithm, "-", "assistance force controller");
+    v("fall_deceleration", &ControllerSpec::fall_deceleration, "m/s^2",
+      "desired fall deceleration a_d");
+    v("fall_max_force", &ControllerSpec::fall_max_force, "-",
+      "true: brake at its maximum instead of the law");
+    v("fall_detect_speed", &ControllerSpec::fall_detect_speed, "m/s",
+      "downward speed that signals a fall");
+  }
+
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
     v.range(section, "algorithm", static_cast<int>(algorithm), 0.0, 5.0);
@@ -234,6 +292,18 @@ struct SimSpec {
   double control_rate = 250.0;    ///< controller rate [Hz] (the prototype's Arduino: 250 Hz)
   double physics_rate = 10000.0;  ///< physics integration rate [Hz], a multiple of control_rate
   std::uint64_t seed = 1;         ///< sensor-noise seed
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("duration", &SimSpec::duration, "s", "simulated time");
+    v("control_rate", &SimSpec::control_rate, "Hz",
+      "controller rate (the prototype's Arduino: 250 Hz)");
+    v("physics_rate", &SimSpec::physics_rate, "Hz",
+      "physics integration rate, a multiple of control_rate");
+    v("seed", &SimSpec::seed, "-", "sensor-noise seed");
+  }
 
   /// Number of physics steps per control period (rounded).
   int substeps() const noexcept {
@@ -408,6 +478,20 @@ struct TrajectoryBuild {
   double min_height = 0.0;       ///< lowest CoM height of the imposed motion [m]
   double max_height = 0.0;       ///< highest CoM height of the imposed motion [m]
   double peak_speed = 0.0;       ///< largest |vertical speed| at the knots [m/s]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, CSV/JSON where used). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("ok", &TrajectoryBuild::ok, "-", "true when every phase fitted into the trajectory");
+    v("failed_phase", &TrajectoryBuild::failed_phase, "-", "the phase that did not fit (when !ok)");
+    v("knots", &TrajectoryBuild::knots, "-", "knots written");
+    v("end_time", &TrajectoryBuild::end_time, "s",
+      "time the motion ends (start of a fall, else the last phase's end)");
+    v("min_height", &TrajectoryBuild::min_height, "m", "lowest CoM height of the imposed motion");
+    v("max_height", &TrajectoryBuild::max_height, "m", "highest CoM height of the imposed motion");
+    v("peak_speed", &TrajectoryBuild::peak_speed, "m/s", "largest |vertical speed| at the knots");
+  }
 };
 
 /// Turns the scenario's phases into the imposed CoM trajectory (cubic Hermite knots with the

@@ -32,12 +32,12 @@ ctest --test-dir "$build" -j "$jobs" -LE stress --output-on-failure >"$build/cte
   echo "coverage: some tests failed (see $build/ctest.log); the report covers the run as it was"
 tail -3 "$build/ctest.log"
 
-common=(-r . --object-directory "$build" --filter 'include/dualmotor/' --filter 'src/'
+common=(-r . "$build" --filter 'include/dualmotor/' --filter 'src/'
         --exclude-unreachable-branches --exclude-throw-branches)
 gcovr "${common[@]}" --html-details "$build/coverage.html" --txt "$build/coverage.txt" \
   --print-summary | tail -3
 gcovr "${common[@]}" --branches --txt "$build/branches.txt" >/dev/null
-safety=(-r . --object-directory "$build" --exclude-unreachable-branches --exclude-throw-branches
+safety=(-r . "$build" --exclude-unreachable-branches --exclude-throw-branches
         --filter 'include/dualmotor/control/(safety|fsm|fall|arrest_planner|lift_controller|lift_modes)\.hpp')
 gcovr "${safety[@]}" --branches --txt "$build/safety.txt" >/dev/null
 echo "coverage: $build/coverage.html, $build/coverage.txt, $build/branches.txt"

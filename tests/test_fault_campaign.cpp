@@ -837,3 +837,17 @@ TEMPLATE_TEST_CASE("safety monitor: screening and supervision, unit level", "[fa
     }
   }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The new checks never trip on the embedded scenarios (the 272 kg transfer requirement, the
+// complete trial, the get-up-and-go course, the falls): no fault of any kind latches.
+TEST_CASE("no false trip: every embedded scenario runs without a fault", "[fault]") {
+  for (const std::string& name : sim::builtin_scenario_names()) {
+    Setup s = setup(name.c_str());
+    Rig<double> rig(s.scenario, s.lift, s.sim);
+    rig.run_until(s.scenario.sim.duration);
+    CAPTURE(name, dualmotor::to_string(rig.controller().status().fault.cause));
+    CHECK(rig.controller().status().fault.cause == FaultCause::kNone);
+    CHECK(!rig.visited(Mode::kFault));
+  }
+}

@@ -315,7 +315,9 @@ def campaign_section(work, figs, L):
              f"x{opts['detect_scale'][0]:.1f}-{opts['detect_scale'][1]:.1f}, debounce "
              f"{1000 * opts['debounce'][0]:.0f}-{1000 * opts['debounce'][1]:.0f} ms; load cell "
              f"10 or 80 Hz with {opts['load_cell_noise'][0]:.1f}-{opts['load_cell_noise'][1]:.1f} "
-             f"N noise; encoders 500 or 1000 Hz. Physics at {opts['physics_rate']:.0f} Hz "
+             f"N noise; encoders 500 or 1000 Hz; weighing error (mass entered / true - 1) "
+             f"{100 * opts.get('mass_error', [0, 0])[0]:+.1f} to "
+             f"{100 * opts.get('mass_error', [0, 0])[1]:+.1f} %. Physics at {opts['physics_rate']:.0f} Hz "
              "(within 5 mm of the 10 kHz reference, docs/campaign.md). The paper law runs at "
              f"a_d = {opts['a_d']:.1f} m/s^2. 'Kept' = the centre of mass dropped at most "
              f"{budget:.2f} m from the onset and never reached the knee contact ('strap output': "
@@ -323,8 +325,10 @@ def campaign_section(work, figs, L):
              "by F/k, 2-7 cm under arrest forces); fractions are over the falls that started in "
              "Assistance. 'Assistance refused': with the planner law the controller's interlock "
              "refuses Assistance when a fall of that patient could not be kept within the budget "
-             "at the tolerable deceleration (such a patient is only lifted in Transfer); those "
-             "cases are not in the other columns.\n")
+             "at the tolerable deceleration under the declared worst case (brake at 70 % of its "
+             "calibration, the weighing 5 % low, the strap's stretch, the slowest certified "
+             "fall seen by that detector; docs/fall_arrest.md sections 5 and 8; such a patient "
+             "is only lifted in Transfer); those cases are not in the other columns.\n")
     L.append("| arm | Assistance refused | kept within %.2f m (CoM) | strap output within it | detected | contact | drop from onset median / p95 [m] "
              "| drop from detection median / p95 [m] | mean decel. median / p95 [m/s^2] "
              "| peak decel. without contact median / p95 [m/s^2] | false alarms |" % budget)

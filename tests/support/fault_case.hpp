@@ -24,10 +24,11 @@
 ///   the injection to the end of the run, >= 0 [m];
 /// - rise: the highest true output position after the injection minus the one at the injection,
 ///   >= 0 [m] ("no upward motion" cases);
-/// - peak deceleration: the largest magnitude of the true output acceleration after the
-///   injection, each value the mean over a window of `accel_window` seconds (a central
-///   difference of the true speed), so that one physics sample of strap ringing is not counted
-///   as what a patient feels [m/s^2].
+/// - peak deceleration: the largest magnitude of the acceleration of the speed given to
+///   FaultTrace::period() after the injection, each value the mean over a window of
+///   `accel_window` seconds, so that one physics sample of strap ringing is not counted as what
+///   a patient feels [m/s^2]. The caller says which speed: test_fault_campaign.cpp gives the
+///   patient's centre of mass, test_fault_campaign_devices.cpp the strap at the drum.
 
 #include <algorithm>
 #include <cmath>
@@ -110,8 +111,9 @@ bool is_safe_command(const Command<S>& c, const LiftConfig<S>& cfg) {
 ///
 /// Call `period()` for every control period (before and after the injection) with the period's
 /// time [s], whether its command is the safe one, whether it is finite, and the true output
-/// position x0 [m] and speed v0 [m/s] (the simulator's truth; for a device-level run the virtual
-/// prototype's plant). Call `inject(t)` at the instant the fault is injected.
+/// position x0 [m] and a true speed v0 [m/s] whose acceleration is the deceleration figure (the
+/// simulator's truth; for a device-level run the virtual prototype's plant). Call `inject(t)` at
+/// the instant the fault is injected.
 class FaultTrace {
  public:
   /// `accel_window`: averaging window of the deceleration [s] (>= one period).

@@ -292,6 +292,8 @@ struct ArrestPlan {
     v("em2_torque", &ArrestPlan::em2_torque, "N m", "EM2 torque for that share, >= 0 (lifting)");
     v("stop_distance", &ArrestPlan::stop_distance, "m",
       "predicted height lost from now to the stop (+inf: never)");
+    v("strap_stretch", &ArrestPlan::strap_stretch, "m",
+      "stretch the target force adds to the patient's drop");
     v("stop_distance_from_onset", &ArrestPlan::stop_distance_from_onset, "m",
       "height_lost + stop_distance");
     v("stop_time", &ArrestPlan::stop_time, "s", "predicted time from now to the stop");

@@ -8,8 +8,11 @@
 
 #include <cmath>
 #include <functional>
+#include <initializer_list>
 #include <map>
 #include <memory>
+#include <set>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -97,6 +100,25 @@ inline void check_dt(double dt, const char* name = "dt") {
   }
 }
 
+/// The member type of a data member pointer `M C::*`.
+template <typename P>
+struct member_type;
+/// The member type of a data member pointer `M C::*`.
+template <typename M, typename C>
+struct member_type<M C::*> {
+  using type = M;  ///< M
+};
+/// `member_type<P>::type`.
+template <typename P>
+using member_type_t = typename member_type<P>::type;
+
+/// True for `std::vector<E>` where E has a field list.
+template <typename M>
+struct is_vector_of_fields : std::false_type {};
+/// True for `std::vector<E>` where E has a field list.
+template <typename E, typename A>
+struct is_vector_of_fields<std::vector<E, A>> : std::bool_constant<has_fields_v<E>> {};
+
 /// Binds a plain struct T: fields with docs, keyword constructor (unknown names raise
 /// TypeError), __repr__, __eq__, to_dict/from_dict (nested structs become nested dicts),
 /// pickling through the dict.
@@ -115,9 +137,16 @@ class StructBinder {
 
   /// Every entry of T's field list (dualmotor/core/fields.hpp) as a field, in its order; the
   /// docstring is the list's doc followed by its unit, e.g. "drum radius [m]".
+  /// A `std::vector<E>` member whose E has a field list becomes a list of bound E (dicts in
+  /// to_dict/from_dict).
   StructBinder& fields() {
     T::visit_fields([this](const char* name, auto member, const char* unit, const char* doc) {
-      field(name, member, field_doc(doc, unit));
+      using M = member_type_t<decltype(member)>;
+      if constexpr (is_vector_of_fields<M>::value) {
+        list_field(name, member, field_doc(doc, unit));
+      } else {
+        field(name, member, field_doc(doc, unit));
+      }
     });
     return *this;
   }
@@ -262,6 +291,47 @@ class StructBinder {
   std::shared_ptr<std::vector<std::string>> fields_ = std::make_shared<std::vector<std::string>>();
   std::shared_ptr<ElementTypes> element_types_ = std::make_shared<ElementTypes>();
 };
+
+/// C++ objects that a call is using while it released the GIL (guarded by the GIL: only
+/// touched while holding it). bindings/module.cpp refuses any call that passes one of them.
+inline std::set<const void*>& busy_objects() {
+  static std::set<const void*> busy;
+  return busy;
+}
+
+/// Marks objects as in use for the lifetime of the guard. Construct it (with the GIL held)
+/// before releasing the GIL, so that it is destroyed after the GIL is taken back. A second use
+/// of a busy object raises RuntimeError naming `what`.
+class BusyGuard {
+ public:
+  BusyGuard(std::initializer_list<const void*> objects, const char* what) {
+    for (const void* p : objects) {
+      if (busy_objects().count(p) != 0) {
+        release();
+        throw std::runtime_error(std::string(what) +
+                                 ": the object is in use by another thread (a call that released "
+                                 "the GIL is still running on it); use one object per thread");
+      }
+      busy_objects().insert(p);
+      held_.push_back(p);
+    }
+  }
+  BusyGuard(const BusyGuard&) = delete;
+  BusyGuard& operator=(const BusyGuard&) = delete;
+  ~BusyGuard() { release(); }
+
+ private:
+  void release() {
+    for (const void* p : held_) busy_objects().erase(p);
+    held_.clear();
+  }
+  std::vector<const void*> held_;
+};
+
+/// Installs the class-wide guards on module `m` (bindings/module.cpp): every bound function and
+/// method refuses objects created without __init__ and objects busy in another thread, and
+/// every enumeration refuses values outside its set.
+void install_object_guards(py::module_& m);
 
 void bind_core(py::module_& m);
 void bind_friction(py::module_& m);

@@ -49,16 +49,7 @@ void bind_actuator(py::module_& m) {
 
   StructBinder<Measurements<S>>(m, "Measurements",
                                 "What the controller reads each period (SI units, stamped).")
-      .field("time", &Measurements<S>::time, "Controller clock at this period, integer [us]")
-      .field("theta1", &Measurements<S>::theta1, "EM1 angle, positive lifts [rad]")
-      .field("theta2", &Measurements<S>::theta2, "EM2 angle, positive lifts [rad]")
-      .field("w1", &Measurements<S>::w1, "EM1 speed [rad/s]")
-      .field("w2", &Measurements<S>::w2, "EM2 speed [rad/s]")
-      .field("encoder_stamp", &Measurements<S>::encoder_stamp, "Encoder sample time, integer [us]")
-      .field("force", &Measurements<S>::force, "Strap tension from the load cell [N]")
-      .field("force_stamp", &Measurements<S>::force_stamp,
-             "Load-cell sample time, integer [us] (kNoStamp: none yet)")
-      .field("faults", &Measurements<S>::faults, "FaultFlag bits (int)")
+      .fields()
       .finish();
 
   py::enum_<Em1Mode>(m, "Em1Mode", "Which EM1 set-point is active.")
@@ -66,12 +57,7 @@ void bind_actuator(py::module_& m) {
       .value("TORQUE", Em1Mode::kTorque, "Driver current loop applies em1_torque");
 
   StructBinder<Command<S>>(m, "Command", "What the controller writes each period.")
-      .field("em1_mode", &Command<S>::em1_mode, "Em1Mode")
-      .field("em1_velocity", &Command<S>::em1_velocity, "EM1 speed set-point [rad/s]")
-      .field("em1_torque", &Command<S>::em1_torque, "EM1 torque set-point [N m]")
-      .field("em2_torque", &Command<S>::em2_torque, "EM2 torque set-point [N m]")
-      .field("brake_torque", &Command<S>::brake_torque, "Brake torque wanted (intent) [N m]")
-      .field("brake_angle", &Command<S>::brake_angle, "Brake servo angle command [rad]")
+      .fields()
       .finish();
 
   py::enum_<IoStatus>(m, "IoStatus", "Result of an actuator read/write.")
@@ -93,15 +79,7 @@ void bind_pid(py::module_& m) {
     b.fields();
     def_validation(b.finish(), [](const PidConfig<S>& c) { return c.validate(); });
   }
-  StructBinder<PidOutput<S>>(m, "PidOutput", "Result of Pid.step.")
-      .field("output", &PidOutput<S>::output, "Limited output clamp(ff + p + i + d) [u]")
-      .field("p", &PidOutput<S>::p, "Proportional term [u]")
-      .field("i", &PidOutput<S>::i, "Integrator after the step [u]")
-      .field("d", &PidOutput<S>::d, "Derivative term -kd dy/dt (filtered) [u]")
-      .field("saturated", &PidOutput<S>::saturated, "The output was limited")
-      .field("input_rejected", &PidOutput<S>::input_rejected,
-             "Non-finite input, dt <= 0 or overflow: state held, last output repeated")
-      .finish();
+  StructBinder<PidOutput<S>>(m, "PidOutput", "Result of Pid.step.").fields().finish();
 
   py::class_<Pid<S>>(m, "Pid",
                      "PID with feedforward, filtered derivative on the measurement, output limits, "
@@ -147,29 +125,10 @@ void bind_force_control(py::module_& m) {
       .value("DOB", ForceFeedback::kDob, "e) disturbance observer");
 
   StructBinder<ForceControlInput<S>>(m, "ForceControlInput", "Inputs of ForceController.step.")
-      .field("force_desired", &ForceControlInput<S>::force_desired,
-             "Desired strap force F_d (unloading force) [N]")
-      .field("force_measured", &ForceControlInput<S>::force_measured, "Newest load-cell value [N]")
-      .field("force_age", &ForceControlInput<S>::force_age, "Age of that value [s]")
-      .field("force_new", &ForceControlInput<S>::force_new, "First period this value is seen")
-      .field("v0", &ForceControlInput<S>::v0, "Output speed [m/s]")
-      .field("w1", &ForceControlInput<S>::w1, "EM1 speed [rad/s]")
-      .field("w2", &ForceControlInput<S>::w2, "EM2 speed [rad/s]")
+      .fields()
       .finish();
   StructBinder<ForceControlOutput<S>>(m, "ForceControlOutput", "Result of ForceController.step.")
-      .field("em2_torque", &ForceControlOutput<S>::em2_torque, "EM2 torque command [N m]")
-      .field("em1_velocity", &ForceControlOutput<S>::em1_velocity, "EM1 speed set-point [rad/s]")
-      .field("friction_torque", &ForceControlOutput<S>::friction_torque,
-             "Friction compensation included in em2_torque [N m]")
-      .field("feedback_force", &ForceControlOutput<S>::feedback_force,
-             "PID correction or DOB estimate d_hat, at the strap [N]")
-      .field("saturated", &ForceControlOutput<S>::saturated, "em2_torque was limited")
-      .field("invalid_input", &ForceControlOutput<S>::invalid_input,
-             "Non-finite input/dt or invalid config: safe output")
-      .field("force_stale", &ForceControlOutput<S>::force_stale,
-             "A new load-cell sample was older than max_force_age")
-      .field("feedback_updated", &ForceControlOutput<S>::feedback_updated,
-             "The PID/DOB consumed a load-cell sample this period")
+      .fields()
       .finish();
   {
     StructBinder<ForceControlConfig<S>> b(
@@ -218,13 +177,10 @@ void bind_brake(py::module_& m) {
     def_validation(b.finish(), [](const ServoParams<S>& c) { return validate_in(c, "servo"); });
   }
   StructBinder<ServoPulse<S>>(m, "ServoPulse", "Result of BrakeCalibration.pulse_for.")
-      .field("pulse_us", &ServoPulse<S>::pulse_us, "Pulse width to send [us]")
-      .field("limited", &ServoPulse<S>::limited, "Angle was outside [0, angle_range] or NaN")
+      .fields()
       .finish();
   StructBinder<BrakeAngle<S>>(m, "BrakeAngle", "Result of BrakeCalibration.angle_for.")
-      .field("angle", &BrakeAngle<S>::angle, "Servo angle to command [rad]")
-      .field("saturated", &BrakeAngle<S>::saturated, "tau_B exceeded the capacity")
-      .field("invalid", &BrakeAngle<S>::invalid, "tau_B was NaN (fail closed)")
+      .fields()
       .finish();
   {
     StructBinder<BrakeCalibration<S>> b(
@@ -249,13 +205,7 @@ void bind_brake(py::module_& m) {
         .def("angle_for_pulse", &BrakeCalibration<S>::angle_for_pulse, py::arg("pulse_us"),
              "Angle [rad] of a pulse width [us].");
   }
-  StructBinder<BrakeFit<S>>(m, "BrakeFit", "Result of fit_brake_calibration.")
-      .field("k", &BrakeFit<S>::k, "Fitted slope [N m/rad]")
-      .field("angle_contact", &BrakeFit<S>::angle_contact, "Fitted contact angle [rad]")
-      .field("rms_residual", &BrakeFit<S>::rms_residual, "RMS torque residual [N m]")
-      .field("used", &BrakeFit<S>::used, "Samples used (torque > min_torque)")
-      .field("ok", &BrakeFit<S>::ok, "False: too few usable samples or degenerate")
-      .finish();
+  StructBinder<BrakeFit<S>>(m, "BrakeFit", "Result of fit_brake_calibration.").fields().finish();
   m.def(
       "fit_brake_calibration",
       [](const py::handle& angles, const py::handle& torques, S min_torque) {
@@ -265,11 +215,11 @@ void bind_brake(py::module_& m) {
           throw py::value_error("angles and torques must have the same length, got " +
                                 std::to_string(a.shape(0)) + " and " + std::to_string(t.shape(0)));
         }
-        const S* ap = a.data();
-        const S* tp = t.data();
-        const auto n = static_cast<std::size_t>(a.shape(0));
+        // Copies: another thread may write the caller's arrays once the GIL is released.
+        const std::vector<S> av(a.data(), a.data() + a.shape(0));
+        const std::vector<S> tv(t.data(), t.data() + t.shape(0));
         py::gil_scoped_release release;
-        return fit_brake_calibration<S>(ap, tp, n, min_torque);
+        return fit_brake_calibration<S>(av.data(), tv.data(), av.size(), min_torque);
       },
       py::arg("angles"), py::arg("torques"), py::arg("min_torque") = 1e-3,
       "Least-squares line torque = k (angle - angle_contact) through the samples with torque > "
@@ -295,13 +245,7 @@ void bind_fall(py::module_& m) {
     b.fields();
     def_validation(b.finish(), [](const FallDetectorConfig<S>& c) { return c.validate(); });
   }
-  StructBinder<FallDetection<S>>(m, "FallDetection", "A detected fall.")
-      .field("detected", &FallDetection<S>::detected, "Latched until reset()")
-      .field("time", &FallDetection<S>::time, "Detection time [s]")
-      .field("crossing_time", &FallDetection<S>::crossing_time, "First sample below [s]")
-      .field("speed", &FallDetection<S>::speed, "Output speed at detection, < 0 [m/s]")
-      .field("height", &FallDetection<S>::height, "Output position at detection [m]")
-      .finish();
+  StructBinder<FallDetection<S>>(m, "FallDetection", "A detected fall.").fields().finish();
   py::class_<FallDetector<S>>(m, "FallDetector", "Debounced downward-speed fall detector.")
       .def(py::init([](const FallDetectorConfig<S>& c) {
              throw_if_invalid(c.validate());
@@ -330,12 +274,7 @@ void bind_fall(py::module_& m) {
     def_validation(b.finish(), [](const BrakeLawConfig<S>& c) { return validate_in(c, "law"); });
   }
   StructBinder<BrakeLawOutput<S>>(m, "BrakeLawOutput", "Result of BrakeLaw.torque.")
-      .field("torque", &BrakeLawOutput<S>::torque, "Brake torque to apply [N m]")
-      .field("force", &BrakeLawOutput<S>::force, "Strap force it holds R2 torque / r [N]")
-      .field("force_desired", &BrakeLawOutput<S>::force_desired, "m (g + a_d) [N]")
-      .field("torque_wanted", &BrakeLawOutput<S>::torque_wanted, "(r/R2) m (g + a_d) [N m]")
-      .field("saturated", &BrakeLawOutput<S>::saturated, "Asked for more than max_torque")
-      .field("invalid", &BrakeLawOutput<S>::invalid, "Mass not finite or <= 0 (max applied)")
+      .fields()
       .finish();
   py::class_<BrakeLaw<S>>(m, "BrakeLaw",
                           "tau_B = (r/R2) m (g + a_d), limited to brake.max_torque (paper eq. "
@@ -366,6 +305,9 @@ void bind_fall(py::module_& m) {
       .value("NEEDS_ABOVE_TOLERABLE", ArrestStatus::kNeedsAboveTolerable)
       .value("CANNOT_KEEP_BUDGET", ArrestStatus::kCannotKeepBudget)
       .value("INVALID_INPUT", ArrestStatus::kInvalidInput);
+  StructBinder<ArrestPlan<S>>(m, "ArrestPlan", "One period's plan of the arrest planner.")
+      .fields()
+      .finish();
   py::enum_<FallRule>(m, "FallRule", "Which detection rule fired.")
       .value("NONE", FallRule::kNone)
       .value("SPEED", FallRule::kSpeed)
@@ -400,25 +342,10 @@ void bind_fall(py::module_& m) {
     def_validation(cls, [](const FallArrestConfig<S>& c) { return c.validate(); });
   }
   StructBinder<FallArrestInput<S>>(m, "FallArrestInput", "Inputs of FallArrest.step.")
-      .field("v0", &FallArrestInput<S>::v0, "Output speed [m/s]")
-      .field("w1", &FallArrestInput<S>::w1, "EM1 speed [rad/s]")
-      .field("w2", &FallArrestInput<S>::w2, "EM2 speed [rad/s]")
+      .fields()
       .finish();
   StructBinder<FallArrestOutput<S>>(m, "FallArrestOutput", "Result of FallArrest.step.")
-      .field("em1_velocity", &FallArrestOutput<S>::em1_velocity, "EM1 speed set-point [rad/s]")
-      .field("em2_torque", &FallArrestOutput<S>::em2_torque, "EM2 torque [N m]")
-      .field("em2_torque_request", &FallArrestOutput<S>::em2_torque_request,
-             "Before the limit [N m]")
-      .field("em2_feedforward", &FallArrestOutput<S>::em2_feedforward, "Feedforward part [N m]")
-      .field("brake_torque_estimate", &FallArrestOutput<S>::brake_torque_estimate,
-             "At the servo's estimated angle [N m]")
-      .field("brake_torque", &FallArrestOutput<S>::brake_torque, "Wanted [N m]")
-      .field("brake_angle", &FallArrestOutput<S>::brake_angle, "Servo angle for it [rad]")
-      .field("v_ref", &FallArrestOutput<S>::v_ref, "EM2 loop speed reference [m/s]")
-      .field("phase", &FallArrestOutput<S>::phase, "FallPhase after this period")
-      .field("phase_changed", &FallArrestOutput<S>::phase_changed, "A new phase was entered")
-      .field("em2_saturated", &FallArrestOutput<S>::em2_saturated, "EM2 torque limited")
-      .field("brake_saturated", &FallArrestOutput<S>::brake_saturated, "Law above capacity")
+      .fields()
       .finish();
   py::class_<FallArrest<S>>(m, "FallArrest",
                             "Fall arrest: brake law + EM2 speed loop + EM1 downward, then hand "
@@ -456,12 +383,7 @@ void bind_weighing(py::module_& m) {
     def_validation(b.finish(), [](const WeighingConfig<S>& c) { return c.validate(); });
   }
   StructBinder<WeighingResult<S>>(m, "WeighingResult", "Result of Weighing.step.")
-      .field("valid", &WeighingResult<S>::valid, "Enough still, consistent samples")
-      .field("mass", &WeighingResult<S>::mass, "F_avg / g - tare_mass [kg]")
-      .field("force_mean", &WeighingResult<S>::force_mean, "Mean of the samples [N]")
-      .field("force_sd", &WeighingResult<S>::force_sd, "Their standard deviation [N]")
-      .field("samples", &WeighingResult<S>::samples, "Samples in the average")
-      .field("still_time", &WeighingResult<S>::still_time, "Time still [s]")
+      .fields()
       .finish();
   py::class_<Weighing<S>>(m, "Weighing", "Averages still load-cell samples into a mass.")
       .def(py::init([](const WeighingConfig<S>& c) {
@@ -553,12 +475,7 @@ void bind_fsm(py::module_& m) {
       .value("MASS_OUT_OF_RANGE", RefusalCode::kMassOutOfRange)
       .value("FAULT_PERSISTS", RefusalCode::kFaultPersists);
   StructBinder<Refusal>(m, "Refusal", "A refused request with its reason and numbers.")
-      .field("code", &Refusal::code, "RefusalCode")
-      .field("event", &Refusal::event, "The refused Event")
-      .field("mode", &Refusal::mode, "Mode it was refused in")
-      .field("value", &Refusal::value, "Offending quantity (N, kg, m/s by code)")
-      .field("limit", &Refusal::limit, "Limit it violated")
-      .field("lo", &Refusal::lo, "Lower end, for range refusals")
+      .fields()
       .finish()
       .def_property_readonly("refused", &Refusal::refused, "code != NONE")
       .def_property_readonly("message", &format_text<Refusal>, "Readable reason")
@@ -571,11 +488,7 @@ void bind_fsm(py::module_& m) {
   }
   {
     StructBinder<FsmLimits<S>> b(m, "FsmLimits", "Guard limits derived from the actuator.");
-    b.field("hs_capacity", &FsmLimits<S>::hs_capacity, "HS line continuous force [N]")
-        .field("hold_capacity", &FsmLimits<S>::hold_capacity, "Brake + EM1 hold [N]")
-        .field("brake_force", &FsmLimits<S>::brake_force, "Kinetic brake force [N]")
-        .field("mass_max", &FsmLimits<S>::mass_max, "Heaviest patient accepted [kg]")
-        .field("g", &FsmLimits<S>::g, "Gravitational acceleration [m/s^2]");
+    b.fields();
     auto& cls = b.finish();
     cls.def_static(
         "for_actuator",
@@ -586,22 +499,8 @@ void bind_fsm(py::module_& m) {
         py::arg("params"), py::arg("config") = FsmConfig<S>{},
         "Limits computed from the actuator's capabilities.");
   }
-  StructBinder<GuardInputs<S>>(m, "GuardInputs", "What the guards look at.")
-      .field("strap_force", &GuardInputs<S>::strap_force, "Load-cell value [N]")
-      .field("v0", &GuardInputs<S>::v0, "Output speed [m/s]")
-      .field("mass", &GuardInputs<S>::mass, "Patient mass in use [kg]")
-      .field("mass_known", &GuardInputs<S>::mass_known, "Mass from weighing or entry")
-      .field("value", &GuardInputs<S>::value, "The request's value (N or kg)")
-      .field("fault_present", &GuardInputs<S>::fault_present, "Safety still sees a cause")
-      .field("fault_value", &GuardInputs<S>::fault_value, "That cause's value")
-      .field("fault_limit", &GuardInputs<S>::fault_limit, "That cause's limit")
-      .finish();
-  StructBinder<FsmOutcome>(m, "FsmOutcome", "Result of ModeFsm.handle.")
-      .field("accepted", &FsmOutcome::accepted, "Transition taken")
-      .field("from_mode", &FsmOutcome::from, "Mode before")
-      .field("to_mode", &FsmOutcome::to, "Mode after")
-      .field("refusal", &FsmOutcome::refusal, "Why not")
-      .finish();
+  StructBinder<GuardInputs<S>>(m, "GuardInputs", "What the guards look at.").fields().finish();
+  StructBinder<FsmOutcome>(m, "FsmOutcome", "Result of ModeFsm.handle.").fields().finish();
   py::class_<ModeFsm<S>>(m, "ModeFsm", "Table-driven mode FSM with guards that give reasons.")
       .def(py::init([](const FsmConfig<S>& c, const FsmLimits<S>& l) {
              throw_if_invalid(c.validate());
@@ -647,11 +546,7 @@ void bind_safety(py::module_& m) {
       .value("FORCE_STAMP", MeasurementField::kForceStamp)
       .value("DT", MeasurementField::kDt);
   StructBinder<SafetyFault>(m, "SafetyFault", "A safety fault with its cause and numbers.")
-      .field("cause", &SafetyFault::cause, "FaultCause")
-      .field("field", &SafetyFault::field, "MeasurementField")
-      .field("value", &SafetyFault::value, "Offending value")
-      .field("limit", &SafetyFault::limit, "The limit")
-      .field("faults", &SafetyFault::faults, "FaultFlag bits (DEVICE_FAULT)")
+      .fields()
       .finish()
       .def_property_readonly("active", &SafetyFault::active, "cause != NONE")
       .def_property_readonly("message", &format_text<SafetyFault>, "Readable cause")
@@ -707,9 +602,7 @@ void bind_lift(py::module_& m) {
       .value("SET_PATIENT_MASS", Request::kSetPatientMass)
       .value("RESET", Request::kReset);
   StructBinder<OperatorInput<S>>(m, "OperatorInput", "The operator's input this period.")
-      .field("request", &OperatorInput<S>::request, "Request, handled once")
-      .field("value", &OperatorInput<S>::value, "Its value (N or kg)")
-      .field("jog", &OperatorInput<S>::jog, "Transfer jog in [-1, 1] (+ = up)")
+      .fields()
       .finish();
   py::enum_<SaturationFlag>(m, "SaturationFlag", py::arithmetic(),
                             "Bits of LiftStatus.saturation: what was limited this period.")
@@ -748,48 +641,7 @@ void bind_lift(py::module_& m) {
         "A complete configuration for any valid actuator (limits derived from it).");
   }
   StructBinder<LiftStatus<S>>(m, "LiftStatus", "What the lift controller did this period.")
-      .field("mode", &LiftStatus<S>::mode, "Mode after this period")
-      .field("controller", &LiftStatus<S>::controller, "Configured ForceAlgorithm")
-      .field("config_valid", &LiftStatus<S>::config_valid, "False: invalid config (Fault)")
-      .field("fault", &LiftStatus<S>::fault, "Latched SafetyFault")
-      .field("fault_present", &LiftStatus<S>::fault_present, "Safety check failed this period")
-      .field("power_loss_hazard", &LiftStatus<S>::power_loss_hazard,
-             "Power lost with a brake that opens without power")
-      .field("brake_holds_without_power", &LiftStatus<S>::brake_holds_without_power,
-             "BrakeParams.normally_closed")
-      .field("refusal", &LiftStatus<S>::refusal, "Last refused request")
-      .field("request_accepted", &LiftStatus<S>::request_accepted, "This period's request")
-      .field("patient_mass", &LiftStatus<S>::patient_mass, "Mass in use [kg]")
-      .field("mass_valid", &LiftStatus<S>::mass_valid, "Mass known")
-      .field("mass_source", &LiftStatus<S>::mass_source, "MassSource")
-      .field("weighing", &LiftStatus<S>::weighing, "WeighingResult")
-      .field("time", &LiftStatus<S>::time, "Measurement time, integer [us]")
-      .field("x0", &LiftStatus<S>::x0, "Output position relative to reset [m]")
-      .field("v0", &LiftStatus<S>::v0, "Output speed [m/s]")
-      .field("force_desired", &LiftStatus<S>::force_desired, "Unloading set-point in use [N]")
-      .field("force_target", &LiftStatus<S>::force_target, "Unloading force requested [N]")
-      .field("force_measured", &LiftStatus<S>::force_measured, "Load-cell value [N]")
-      .field("em2_torque", &LiftStatus<S>::em2_torque, "EM2 torque commanded [N m]")
-      .field("em2_friction_torque", &LiftStatus<S>::em2_friction_torque,
-             "Friction compensation part [N m]")
-      .field("em2_feedback_force", &LiftStatus<S>::em2_feedback_force,
-             "PID correction / DOB estimate [N]")
-      .field("em2_feedforward", &LiftStatus<S>::em2_feedforward, "FallArrest EM2 ff [N m]")
-      .field("v_ref", &LiftStatus<S>::v_ref, "FallArrest EM2 speed reference [m/s]")
-      .field("brake_torque_desired", &LiftStatus<S>::brake_torque_desired, "Intent [N m]")
-      .field("brake_angle_estimate", &LiftStatus<S>::brake_angle_estimate, "Servo estimate [rad]")
-      .field("fall_phase", &LiftStatus<S>::fall_phase, "FallPhase")
-      .field("detection", &LiftStatus<S>::detection, "Last FallDetection")
-      .field("detection_rule", &LiftStatus<S>::detection_rule, "FallRule that fired")
-      .field("detection_height_lost", &LiftStatus<S>::detection_height_lost,
-             "Height lost from the onset to the detection [m]")
-      .field("arrest_status", &LiftStatus<S>::arrest_status, "Planner: ArrestStatus")
-      .field("arrest_a_d", &LiftStatus<S>::arrest_a_d, "Planner: deceleration [m/s^2]")
-      .field("arrest_stop_distance", &LiftStatus<S>::arrest_stop_distance,
-             "Planner: predicted stop from the onset [m]")
-      .field("recovery_target", &LiftStatus<S>::recovery_target, "FallRecovery target [m]")
-      .field("engaging", &LiftStatus<S>::engaging, "Mode-change brake sequence running")
-      .field("saturation", &LiftStatus<S>::saturation, "SaturationFlag bits")
+      .fields()
       .finish();
   py::class_<LiftController<S>>(
       m, "LiftController",

@@ -100,10 +100,7 @@ void bind_core(py::module_& m) {
       });
 
   StructBinder<DynamicsInput<S>>(m, "DynamicsInput", "Inputs of the 2-DOF model.")
-      .field("tau1", &DynamicsInput<S>::tau1, "EM1 torque [N m]")
-      .field("tau2", &DynamicsInput<S>::tau2, "EM2 torque [N m]")
-      .field("tau_brake", &DynamicsInput<S>::tau_brake, "Brake torque magnitude [N m]")
-      .field("force", &DynamicsInput<S>::force, "Strap tension [N]")
+      .fields()
       .finish();
 
   py::class_<Dynamics<S>>(m, "Dynamics",

@@ -63,24 +63,20 @@ void bind_filters(py::module_& m) {
   {
     StructBinder<FirstOrderConfig<S>> b(m, "FirstOrderConfig",
                                         "First-order filter parameters (LowPass1, HighPass1).");
-    b.field("cutoff", &FirstOrderConfig<S>::cutoff,
-            "Cut-off frequency fc [Hz], > 0; time constant 1/(2 pi fc)");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const FirstOrderConfig<S>& c) { return c.validate(); });
   }
   {
     StructBinder<DerivativeConfig<S>> b(m, "DerivativeConfig", "Filtered derivative parameters.");
-    b.field("time_constant", &DerivativeConfig<S>::time_constant,
-            "Filter time constant tau [s], >= 0 (0 = backward difference)");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const DerivativeConfig<S>& c) { return c.validate(); });
   }
   {
     StructBinder<SecondOrderConfig<S>> b(m, "SecondOrderConfig",
                                          "Second-order low-pass parameters (LowPass2).");
-    b.field("cutoff", &SecondOrderConfig<S>::cutoff, "Natural frequency fc [Hz], > 0")
-        .field("damping", &SecondOrderConfig<S>::damping,
-               "Damping ratio zeta in (0, 10]; 1/sqrt(2) = Butterworth");
+    b.fields();
     auto& cls = b.finish();
     def_validation(cls, [](const SecondOrderConfig<S>& c) { return c.validate(); });
     cls.def(

@@ -50,9 +50,7 @@ void bind_friction(py::module_& m) {
         m, "CoulombViscous",
         "Coulomb plus viscous friction tau = Fc sgn(w) + b w (load ignored).\n\n"
         "sgn is the exact sign when w_s == 0, the smooth tanh(w/w_s) when w_s > 0.");
-    b.field("Fc", &CoulombViscous<S>::Fc, "Coulomb torque [N m]")
-        .field("b", &CoulombViscous<S>::b, "Viscous coefficient [N m s/rad]")
-        .field("w_s", &CoulombViscous<S>::w_s, "Smoothing speed [rad/s]; 0 = exact sign");
+    b.fields();
     auto& cls = b.finish();
     def_static_model(cls, "coulomb_viscous");
   }
@@ -61,12 +59,7 @@ void bind_friction(py::module_& m) {
         m, "Stribeck",
         "Stribeck friction with load-dependent dry part:\n"
         "tau = (Fc' + (Fs' - Fc') exp(-(|w|/ws)^delta)) sign(w) + b w, Fc' = Fc + mu_load |F|.");
-    b.field("Fc", &Stribeck<S>::Fc, "Coulomb (kinetic) torque at zero load [N m]")
-        .field("Fs", &Stribeck<S>::Fs, "Static (breakaway) torque at zero load [N m], >= Fc")
-        .field("ws", &Stribeck<S>::ws, "Stribeck speed [rad/s]")
-        .field("delta", &Stribeck<S>::delta, "Stribeck exponent [-] (2 = Gaussian)")
-        .field("b", &Stribeck<S>::b, "Viscous coefficient [N m s/rad]")
-        .field("mu_load", &Stribeck<S>::mu_load, "Dry torque per newton of load [N m/N]");
+    b.fields();
     auto& cls = b.finish();
     def_static_model(cls, "stribeck");
   }
@@ -147,12 +140,7 @@ void bind_friction(py::module_& m) {
 
   {
     StructBinder<FitResult<S>> b(m, "FitResult", "Result of fit_tanh_friction.");
-    b.field("params", &FitResult<S>::params, "Fitted b, c, d (w_s as given), not clamped")
-        .field("rms_residual", &FitResult<S>::rms_residual, "RMS residual of the fit [N m]")
-        .field("std_error_b", &FitResult<S>::std_error_b, "Standard error of b [N m s/rad]")
-        .field("std_error_c", &FitResult<S>::std_error_c, "Standard error of c [N m]")
-        .field("std_error_d", &FitResult<S>::std_error_d, "Standard error of d [N m/N]")
-        .field("ok", &FitResult<S>::ok, "False: too few/non-finite samples or undetermined");
+    b.fields();
     b.finish();
   }
 

@@ -17,4 +17,6 @@ PYBIND11_MODULE(_dualmotor, m) {
   dualmotor::py_bindings::bind_sim(m);
   dualmotor::py_bindings::bind_campaign(m);
   dualmotor::py_bindings::bind_hw(m);
+  // Last: wraps everything bound above (bindings/guards.cpp).
+  dualmotor::py_bindings::install_object_guards(m);
 }

@@ -33,6 +33,7 @@ py::dict recorder_dict(const Recorder<S>& rec) {
     ptrs.push_back(arrays.back().mutable_data());
   }
   {
+    const BusyGuard busy({&rec}, "Recorder.to_dict");
     py::gil_scoped_release release;
     for (std::size_t r = 0; r < rows; ++r) {
       for (std::size_t c = 0; c < cols; ++c) ptrs[c][r] = static_cast<double>(rec.value(r, c));
@@ -191,9 +192,9 @@ void bind_config(py::module_& m) {
       .fields()
       .finish();
   StructBinder<PlantConfig> plant(m, "PlantConfig", "The simulated mechanics.");
-  plant.fields()
-      .field("trajectory", &PlantConfig::trajectory, "Trajectory (imposed mode)")
-      .fields();
+  // The trajectory is the scenario's, not the robot's: it is not in PlantConfig's field list
+  // (robot files never carry it), so it is the one member bound here by hand.
+  plant.fields().field("trajectory", &PlantConfig::trajectory, "Trajectory (imposed mode)");
   def_validation(plant.finish(), [](const PlantConfig& c) { return c.validate(); });
   StructBinder<EncoderConfig> enc(m, "EncoderConfig", "Simulated encoder.");
   enc.fields();
@@ -281,6 +282,8 @@ void bind_actuator_sim(py::module_& m) {
           [](SimulatedActuator<S>& a, S dt) {
             check_dt(dt);
             if (dt > 10.0) throw py::value_error("dt = " + std::to_string(dt) + " > 10 s");
+            const BusyGuard busy({&a, &a.plant(), &a.plant().patient()},
+                                 "SimulatedActuator.advance");
             py::gil_scoped_release release;
             a.advance(dt);
           },
@@ -355,15 +358,7 @@ void bind_scenarios(py::module_& m) {
       .value("MOVE", PhaseKind::kMove)
       .value("FALL", PhaseKind::kFall);
   StructBinder<Phase> ph(m, "Phase", "One motion phase of a scenario (docs/scenarios.md).");
-  ph.field("kind", &Phase::kind, "PhaseKind")
-      .field("duration", &Phase::duration, "Length [s] (walk: computed)")
-      .field("height", &Phase::height, "Rise/descent of the CoM [m]")
-      .field("distance", &Phase::distance, "Walk distance [m]")
-      .field("speed", &Phase::speed, "Gait speed [m/s]")
-      .field("step_length", &Phase::step_length, "Step length [m]")
-      .field("amplitude", &Phase::amplitude, "Vertical CoM oscillation [m]")
-      .field("residual_support", &Phase::residual_support, "Fall: leg force / weight [-]")
-      .field("residual_time_constant", &Phase::residual_time_constant, "Fall: decay [s]");
+  ph.fields();
   ph.finish()
       .def("length", &Phase::length, "Duration [s]")
       .def("height_change", &Phase::height_change, "Signed CoM change [m]");
@@ -374,31 +369,12 @@ void bind_scenarios(py::module_& m) {
       .value("STOP", OperatorAction::kStop)
       .value("SET_MASS", OperatorAction::kSetMass)
       .value("RESET", OperatorAction::kReset);
-  StructBinder<OperatorEvent>(m, "OperatorEvent", "A scheduled operator action.")
-      .field("time", &OperatorEvent::time, "When [s]")
-      .field("action", &OperatorEvent::action, "OperatorAction")
-      .field("value", &OperatorEvent::value, "Force [N], speed [m/s] or mass [kg]")
-      .finish();
-  StructBinder<PatientSpec>(m, "PatientSpec", "The scenario's patient.")
-      .field("mass", &PatientSpec::mass, "[kg]")
-      .field("initial_height", &PatientSpec::initial_height, "CoM at t = 0 [m]")
-      .field("hanging", &PatientSpec::hanging, "Free body from t = 0")
-      .field("contact_height", &PatientSpec::contact_height, "Contact starts at [m]")
-      .field("contact", &PatientSpec::contact, "False: no contact at all")
-      .field("initial_strap_force", &PatientSpec::initial_strap_force, "[N]; < 0: the weight")
-      .finish();
+  StructBinder<OperatorEvent>(m, "OperatorEvent", "A scheduled operator action.").fields().finish();
+  StructBinder<PatientSpec>(m, "PatientSpec", "The scenario's patient.").fields().finish();
   StructBinder<ControllerSpec>(m, "ControllerSpec", "The scenario's controller settings.")
-      .field("algorithm", &ControllerSpec::algorithm, "ForceAlgorithm")
-      .field("fall_deceleration", &ControllerSpec::fall_deceleration, "a_d [m/s^2]")
-      .field("fall_max_force", &ControllerSpec::fall_max_force, "Brake at its maximum")
-      .field("fall_detect_speed", &ControllerSpec::fall_detect_speed, "[m/s]")
+      .fields()
       .finish();
-  StructBinder<SimSpec>(m, "SimSpec", "Rates, length and seed.")
-      .field("duration", &SimSpec::duration, "Simulated time [s]")
-      .field("control_rate", &SimSpec::control_rate, "[Hz]")
-      .field("physics_rate", &SimSpec::physics_rate, "[Hz], a multiple of control_rate")
-      .field("seed", &SimSpec::seed, "Sensor-noise seed")
-      .finish();
+  StructBinder<SimSpec>(m, "SimSpec", "Rates, length and seed.").fields().finish();
 
   py::class_<Scenario>(
       m, "Scenario",
@@ -512,13 +488,7 @@ void bind_scenarios(py::module_& m) {
       py::arg("algorithm"), "The paper's label ('e) DOB', ...).");
 
   StructBinder<TrajectoryBuild>(m, "TrajectoryBuild", "Result of build_trajectory.")
-      .field("ok", &TrajectoryBuild::ok, "Every phase fitted")
-      .field("failed_phase", &TrajectoryBuild::failed_phase, "Phase that did not fit")
-      .field("knots", &TrajectoryBuild::knots, "Knots written")
-      .field("end_time", &TrajectoryBuild::end_time, "Motion end [s]")
-      .field("min_height", &TrajectoryBuild::min_height, "Lowest CoM [m]")
-      .field("max_height", &TrajectoryBuild::max_height, "Highest CoM [m]")
-      .field("peak_speed", &TrajectoryBuild::peak_speed, "Largest |speed| at the knots [m/s]")
+      .fields()
       .finish();
   m.def(
       "build_trajectory",
@@ -554,6 +524,14 @@ struct PyRunner {
   std::unique_ptr<ScenarioRunner<S>> r;
 };
 
+/// Marks a runner and every part Python can hold a reference to as busy.
+BusyGuard runner_guard(PyRunner& p, const char* what) {
+  auto& a = p.r->actuator();
+  return BusyGuard(
+      {&p, p.r.get(), &a, &a.plant(), &a.plant().patient(), &p.r->recorder(), &p.r->controller()},
+      what);
+}
+
 py::dict run_log(const ScenarioRunner<S>& r) { return recorder_dict(r.recorder()); }
 
 void bind_runner(py::module_& m) {
@@ -561,8 +539,10 @@ void bind_runner(py::module_& m) {
       m, "ScenarioRunner",
       "Closed loop: SimulatedActuator + LiftController + Recorder, operator schedule from the "
       "scenario. step() runs one control period; run() runs to the end in C++ without the GIL.")
-      .def(py::init([](const Scenario& s, const SimConfig& base,
-                       const std::optional<LiftConfig<S>>& lift_opt) {
+      // Arguments by value: copied under the GIL, so the validated copies are the ones used
+      // after the GIL is released (no other thread can change them in between).
+      .def(py::init([](const Scenario s, const SimConfig base,
+                       const std::optional<LiftConfig<S>> lift_opt) {
              throw_if_invalid(s.validate());
              const LiftConfig<S> lift = lift_opt ? *lift_opt : identified_lift_config(s);
              throw_if_invalid(lift.validate());
@@ -586,6 +566,7 @@ void bind_runner(py::module_& m) {
       .def(
           "run",
           [](PyRunner& p) {
+            const BusyGuard busy = runner_guard(p, "ScenarioRunner.run");
             py::gil_scoped_release release;
             p.r->run();
           },
@@ -611,7 +592,11 @@ void bind_runner(py::module_& m) {
           [](PyRunner& p, std::uint32_t bits) { p.r->actuator().inject_faults(bits); },
           py::arg("bits"), "Raises FaultFlag bits on the simulated actuator.")
       .def(
-          "log", [](const PyRunner& p) { return run_log(*p.r); },
+          "log",
+          [](PyRunner& p) {
+            const BusyGuard busy({&p, p.r.get()}, "ScenarioRunner.log");
+            return run_log(*p.r);
+          },
           "Recorded columns so far: dict name -> 1-D numpy array (copies).")
       .def(
           "write_csv",
@@ -627,8 +612,8 @@ void bind_runner(py::module_& m) {
 
   m.def(
       "run_scenario",
-      [](const Scenario& s, const std::optional<LiftConfig<S>>& lift,
-         const std::optional<SimConfig>& sim) {
+      [](const Scenario s, const std::optional<LiftConfig<S>> lift,
+         const std::optional<SimConfig> sim) {  // copies: validated and used alike
         throw_if_invalid(s.validate());
         const LiftConfig<S> lc = lift ? *lift : identified_lift_config(s);
         const SimConfig base = sim ? *sim : prototype_sim_config(s.sim.seed);
@@ -659,59 +644,30 @@ void bind_runner(py::module_& m) {
 
 void bind_identification(py::module_& m) {
   StructBinder<FrictionSweepOptions>(m, "FrictionSweepOptions", "Friction measurement settings.")
-      .field("speeds", &FrictionSweepOptions::speeds, "Output speed levels [m/s]")
-      .field("loads", &FrictionSweepOptions::loads, "Constant strap loads [N]")
-      .field("em1_offset", &FrictionSweepOptions::em1_offset, "EM1 speed of offset runs [rad/s]")
-      .field("w_s", &FrictionSweepOptions::w_s, "tanh speed scale [rad/s]")
-      .field("settle", &FrictionSweepOptions::settle, "Time before averaging [s]")
-      .field("average", &FrictionSweepOptions::average, "Averaging window [s]")
-      .field("rate", &FrictionSweepOptions::rate, "Bench speed-loop rate [Hz]")
-      .field("seed", &FrictionSweepOptions::seed, "Sensor-noise seed")
+      .fields()
       .finish();
   StructBinder<FrictionPoint>(m, "FrictionPoint", "One steady-state friction point.")
-      .field("v0", &FrictionPoint::v0, "[m/s]")
-      .field("w1", &FrictionPoint::w1, "[rad/s]")
-      .field("w2", &FrictionPoint::w2, "[rad/s]")
-      .field("load", &FrictionPoint::load, "[N]")
-      .field("tau2", &FrictionPoint::tau2, "EM2 torque command [N m]")
-      .field("friction", &FrictionPoint::friction, "tau2 - r load / R2 [N m]")
-      .field("offset", &FrictionPoint::offset, "EM1 ran at the offset speed")
+      .fields()
       .finish();
   StructBinder<FrictionIdentification>(m, "FrictionIdentification", "Friction sweep + fit.")
-      .list_field("points", &FrictionIdentification::points, "list of FrictionPoint")
-      .field("fit", &FrictionIdentification::fit, "FitResult")
-      .field("options", &FrictionIdentification::options, "FrictionSweepOptions")
+      .fields()
       .finish();
   StructBinder<BrakeSweepOptions>(m, "BrakeSweepOptions", "Brake calibration settings.")
-      .field("angle_min", &BrakeSweepOptions::angle_min, "[rad]")
-      .field("angle_max", &BrakeSweepOptions::angle_max, "[rad]")
-      .field("angle_step", &BrakeSweepOptions::angle_step, "[rad]")
-      .field("em1_speed", &BrakeSweepOptions::em1_speed, "[rad/s]")
-      .field("slip_time", &BrakeSweepOptions::slip_time, "[s]")
-      .field("average", &BrakeSweepOptions::average, "[s]")
-      .field("max_time", &BrakeSweepOptions::max_time, "[s]")
-      .field("seed", &BrakeSweepOptions::seed, "Sensor-noise seed")
+      .fields()
       .finish();
   StructBinder<BrakePoint>(m, "BrakePoint", "One angle of the brake calibration.")
-      .field("angle", &BrakePoint::angle, "[rad]")
-      .field("force", &BrakePoint::force, "Slipping strap force [N]")
-      .field("torque", &BrakePoint::torque, "force r / R2 [N m]")
-      .field("slipped", &BrakePoint::slipped, "Else the force is a lower bound")
+      .fields()
       .finish();
   StructBinder<BrakeIdentification>(m, "BrakeIdentification", "Brake sweep + line fit.")
-      .list_field("points", &BrakeIdentification::points, "list of BrakePoint")
-      .field("fit", &BrakeIdentification::fit, "BrakeFit")
-      .field("calibration", &BrakeIdentification::calibration, "BrakeCalibration from the fit")
-      .field("saturated_from", &BrakeIdentification::saturated_from, "First saturated index")
+      .fields()
       .finish();
   StructBinder<Identification>(m, "Identification", "Friction and brake identification.")
-      .field("friction", &Identification::friction, "FrictionIdentification")
-      .field("brake", &Identification::brake, "BrakeIdentification")
+      .fields()
       .finish();
 
   m.def(
       "identify_friction",
-      [](const SimConfig& c, const FrictionSweepOptions& o) {
+      [](const SimConfig c, const FrictionSweepOptions o) {  // copies (GIL released below)
         throw_if_invalid(c.validate());
         py::gil_scoped_release release;
         return identify_friction(c, o);
@@ -720,7 +676,7 @@ void bind_identification(py::module_& m) {
       "Speed sweep at constant loads on the simulated lift + tanh fit (GIL released).");
   m.def(
       "identify_brake",
-      [](const SimConfig& c, const BrakeSweepOptions& o) {
+      [](const SimConfig c, const BrakeSweepOptions o) {  // copies (GIL released below)
         throw_if_invalid(c.validate());
         py::gil_scoped_release release;
         return identify_brake(c, o);
@@ -744,108 +700,56 @@ const Identification& identification_or_default(const Identification* id) {
   return *id;
 }
 
+/// `id`, or the identification of `robot`'s plant (the cached prototype one for the prototype
+/// or no robot): a copy, made under the GIL.
+Identification identification_for(const Identification* id, const std::optional<Robot>& robot) {
+  if (id != nullptr || !robot) return identification_or_default(id);
+  const Robot r = *robot;
+  py::gil_scoped_release release;
+  return robot_identification(r);
+}
+
 void bind_experiments(py::module_& m) {
   StructBinder<AssistanceStats>(m, "AssistanceStats", "Force tracking during assistance.")
-      .field("samples", &AssistanceStats::samples, "Periods counted")
-      .field("mae", &AssistanceStats::mae, "Mean |F_meas - F_d| [N]")
-      .field("rms", &AssistanceStats::rms, "RMS error [N]")
-      .field("mae_true", &AssistanceStats::mae_true, "Mean |F_true - F_d| [N]")
-      .field("max_abs", &AssistanceStats::max_abs, "Largest error [N]")
-      .field("samples_fast", &AssistanceStats::samples_fast, "|v0| >= split")
-      .field("mae_fast", &AssistanceStats::mae_fast, "Standing/sitting MAE [N]")
-      .field("samples_slow", &AssistanceStats::samples_slow, "|v0| < split in the walk")
-      .field("mae_slow", &AssistanceStats::mae_slow, "Walking MAE [N]")
-      .field("samples_slow_all", &AssistanceStats::samples_slow_all, "Every |v0| < split")
-      .field("mae_slow_all", &AssistanceStats::mae_slow_all, "MAE over those [N]")
-      .field("force_desired", &AssistanceStats::force_desired, "Settled set-point [N]")
+      .fields()
       .finish();
   StructBinder<FallStats>(m, "FallStats", "Fall arrest measured as in the paper.")
-      .field("detected", &FallStats::detected, "A fall was detected")
-      .field("fall_time", &FallStats::fall_time, "Legs gave way [s]")
-      .field("detect_time", &FallStats::detect_time, "[s]")
-      .field("detect_speed", &FallStats::detect_speed, "|v0| at detection [m/s]")
-      .field("detect_height", &FallStats::detect_height, "[m]")
-      .field("distance", &FallStats::distance, "Stopping distance x [m]")
-      .field("mean_decel", &FallStats::mean_decel, "v^2 / (2 x) [m/s^2]")
-      .field("mean_force", &FallStats::mean_force, "m (g + a) [N]")
-      .field("peak_decel", &FallStats::peak_decel, "[m/s^2]")
-      .field("peak_force", &FallStats::peak_force, "[N]")
-      .field("stop_time", &FallStats::stop_time, "[s]")
-      .field("contact", &FallStats::contact, "Body reached the contact")
-      .field("recovered", &FallStats::recovered, "Recovery ended in Transfer")
-      .field("recovery_error", &FallStats::recovery_error, "[m]")
-      .field("recovery_time", &FallStats::recovery_time, "[s]")
+      .fields()
       .finish();
-  StructBinder<TrialResult>(m, "TrialResult", "Summary of one scenario run.")
-      .field("scenario", &TrialResult::scenario, "Scenario name")
-      .field("mass", &TrialResult::mass, "[kg]")
-      .field("algorithm", &TrialResult::algorithm, "ForceAlgorithm")
-      .field("duration", &TrialResult::duration, "[s]")
-      .field("wall_time", &TrialResult::wall_time, "Computing time [s]")
-      .field("mode_time", &TrialResult::mode_time, "Time in each Mode [s] (list by Mode value)")
-      .field("assistance", &TrialResult::assistance, "AssistanceStats")
-      .field("fall", &TrialResult::fall, "FallStats")
-      .field("refusals", &TrialResult::refusals, "Refused requests")
-      .field("last_refusal", &TrialResult::last_refusal, "Message of the last one")
-      .field("fault", &TrialResult::fault, "Passed through Fault")
-      .field("fault_message", &TrialResult::fault_message, "Why")
-      .finish();
-  StructBinder<Participant>(m, "Participant", "A simulated participant.")
-      .field("mass", &Participant::mass, "[kg]")
-      .field("seed", &Participant::seed, "Noise seed")
-      .field("sts_duration", &Participant::sts_duration, "Sit-to-stand time [s]")
-      .field("sit_duration", &Participant::sit_duration, "Stand-to-sit time [s]")
-      .field("walk_speed", &Participant::walk_speed, "[m/s]")
-      .field("amplitude", &Participant::amplitude, "CoM oscillation [m]")
-      .finish();
+  StructBinder<TrialResult>(m, "TrialResult", "Summary of one scenario run.").fields().finish();
+  StructBinder<Participant>(m, "Participant", "A simulated participant.").fields().finish();
   StructBinder<FidelityRow>(m, "FidelityRow", "One controller of the fidelity table.")
-      .field("algorithm", &FidelityRow::algorithm, "ForceAlgorithm")
-      .field("fast", &FidelityRow::fast, "Standing/sitting MAE [N]")
-      .field("slow", &FidelityRow::slow, "Walking MAE [N]")
-      .field("fast_sd", &FidelityRow::fast_sd, "[N]")
-      .field("slow_sd", &FidelityRow::slow_sd, "[N]")
-      .field("paper_fast", &FidelityRow::paper_fast, "Paper [N] (NaN: none)")
-      .field("paper_slow", &FidelityRow::paper_slow, "Paper [N]")
-      .list_field("runs", &FidelityRow::runs, "list of TrialResult")
+      .fields()
       .finish();
-  StructBinder<FallRow>(m, "FallRow", "One row of the fall table.")
-      .field("mass", &FallRow::mass, "[kg]")
-      .field("test", &FallRow::test, "'max force', '2 m/s^2', '1 m/s^2'")
-      .field("a_d", &FallRow::a_d, "[m/s^2] (0: max force)")
-      .field("theory_a", &FallRow::theory_a, "[m/s^2]")
-      .field("theory_x", &FallRow::theory_x, "[m]")
-      .field("theory_F", &FallRow::theory_F, "[N]")
-      .field("a", &FallRow::a, "Measured [m/s^2]")
-      .field("x", &FallRow::x, "Measured [m]")
-      .field("F", &FallRow::F, "m (g + a) [N]")
-      .field("paper_a", &FallRow::paper_a, "[m/s^2]")
-      .field("paper_x", &FallRow::paper_x, "[m]")
-      .field("paper_F", &FallRow::paper_F, "[N]")
-      .field("stats", &FallRow::stats, "FallStats")
-      .finish();
+  StructBinder<FallRow>(m, "FallRow", "One row of the fall table.").fields().finish();
 
   m.def(
       "lift_config_for",
-      [](const Scenario& s, const Identification* id) {
-        const Identification& ident = identification_or_default(id);
-        return lift_config_for(s, ident);
+      [](const Scenario& s, const Identification* id, const std::optional<Robot>& robot) {
+        const Identification ident = identification_for(id, robot);
+        return lift_config_for(s, ident, robot ? &*robot : nullptr);
       },
-      py::arg("scenario"), py::arg("identification") = nullptr,
-      "LiftConfig for a scenario with the identified compensator and brake calibration.");
+      py::arg("scenario"), py::arg("identification") = nullptr, py::arg("robot") = py::none(),
+      "LiftConfig for a scenario with the identified compensator and brake calibration, on "
+      "`robot` (a Robot, e.g. load_robot(path); default: the prototype). The identification "
+      "defaults to the robot's own (identify its simulated plant).");
   m.def(
       "run_trial",
-      [](const Scenario& s, const Identification* id, double split_speed, const std::string& csv) {
+      [](const Scenario s, const Identification* id, double split_speed, const std::string& csv,
+         const std::optional<Robot> robot) {
         throw_if_invalid(s.validate());
-        const Identification& ident = identification_or_default(id);
+        const Identification ident = identification_for(id, robot);  // a copy (GIL released)
         TrialOptions o;
         o.split_speed = split_speed;
         o.csv_path = csv;
+        o.robot = robot ? &*robot : nullptr;
         py::gil_scoped_release release;
         return run_trial(s, ident, o);
       },
       py::arg("scenario"), py::arg("identification") = nullptr, py::arg("split_speed") = 0.3,
-      py::arg("csv_path") = "",
-      "Runs a scenario with the identified controller (as the CLI's `trial`), GIL released.\n\n"
+      py::arg("csv_path") = "", py::arg("robot") = py::none(),
+      "Runs a scenario with the identified controller (as the CLI's `trial`, `robot` as its "
+      "--robot; default: the prototype), GIL released.\n\n"
       "Returns\n-------\nTrialResult\n    Per-phase summary; the log goes to csv_path if given.");
   m.def("make_participants", &make_participants, py::arg("n"), py::arg("seed") = 2024,
         "n participants, masses spread over 45-100 kg.");
@@ -854,13 +758,15 @@ void bind_experiments(py::module_& m) {
   m.def(
       "run_fidelity",
       [](const Identification* id, int participants, double unloading, double walk_distance,
-         const std::vector<ForceAlgorithm>& algorithms, const std::string& csv_dir) {
+         const std::vector<ForceAlgorithm>& algorithms, const std::string& csv_dir,
+         const std::optional<Robot> robot) {
         if (participants < 1 || participants > 1000) {
           throw py::value_error("participants = " + std::to_string(participants) +
                                 " is outside the valid range [1, 1000]");
         }
-        const Identification& ident = identification_or_default(id);
+        const Identification ident = identification_for(id, robot);  // a copy (GIL released)
         FidelityOptions o;
+        o.robot = robot ? &*robot : nullptr;
         o.participants = participants;
         o.unloading = unloading;
         o.walk_distance = walk_distance;
@@ -872,21 +778,24 @@ void bind_experiments(py::module_& m) {
       py::arg("identification") = nullptr, py::arg("participants") = 8,
       py::arg("unloading") = 200.0, py::arg("walk_distance") = 4.0,
       py::arg("algorithms") = std::vector<ForceAlgorithm>{}, py::arg("csv_dir") = "",
+      py::arg("robot") = py::none(),
       "The force-fidelity table (paper Table Force_algo_results), GIL released.\n\n"
       "Returns\n-------\nlist of FidelityRow\n    MAE [N] standing/sitting (|v0| >= 0.3 m/s) and "
       "walking, with the paper's values.");
   m.def(
       "run_fall_table",
-      [](const Identification* id, const std::vector<double>& masses, const std::string& csv_dir) {
-        const Identification& ident = identification_or_default(id);
+      [](const Identification* id, const std::vector<double>& masses, const std::string& csv_dir,
+         const std::optional<Robot> robot) {
+        const Identification ident = identification_for(id, robot);  // a copy (GIL released)
         FallOptions o;
+        o.robot = robot ? &*robot : nullptr;
         if (!masses.empty()) o.masses = masses;
         o.csv_dir = csv_dir;
         py::gil_scoped_release release;
         return run_fall_table(ident, o);
       },
       py::arg("identification") = nullptr, py::arg("masses") = std::vector<double>{},
-      py::arg("csv_dir") = "",
+      py::arg("csv_dir") = "", py::arg("robot") = py::none(),
       "The fall table (paper Table fall): each mass at max force, 2 and 1 m/s^2, GIL released.");
 }
 

@@ -107,3 +107,67 @@ def test_docstrings_come_from_the_field_lists():
     assert dm.ActuatorParams.r.__doc__ == "drum radius [m]"
     assert "[s]" in dm.ServoParams.delay.__doc__
     assert math.isfinite(dm.prototype_robot().lift.actuator.r)
+
+
+# ---- every bound struct, not only the robot file's --------------------------------------------
+import inspect  # noqa: E402
+import pickle  # noqa: E402
+import re  # noqa: E402
+
+def _is_struct(c):
+    """A class bound by StructBinder: to_dict/from_dict over its field-list attributes."""
+    if not (hasattr(c, "to_dict") and hasattr(c, "from_dict")):
+        return False
+    return all(isinstance(c.__dict__.get(k), property) for k in c().to_dict())
+
+
+STRUCTS = [c for _, c in inspect.getmembers(dm._dualmotor, inspect.isclass) if _is_struct(c)]
+
+
+def test_the_field_lists_bind_the_io_and_status_structs():
+    names = {c.__name__ for c in STRUCTS}
+    for n in ("Measurements", "Command", "PidOutput", "ForceControlInput", "ForceControlOutput",
+              "ServoPulse", "BrakeAngle", "BrakeFit", "FallDetection", "BrakeLawOutput",
+              "FallArrestInput", "FallArrestOutput", "ArrestPlan", "WeighingResult", "Refusal",
+              "FsmLimits", "GuardInputs", "FsmOutcome", "SafetyFault", "OperatorInput",
+              "LiftStatus", "DynamicsInput", "FitResult", "Phase", "OperatorEvent",
+              "PatientSpec", "ControllerSpec", "SimSpec", "TrajectoryBuild", "FrictionPoint",
+              "FrictionIdentification", "BrakeIdentification", "Identification", "TrialResult",
+              "FallStats", "AssistanceStats", "FidelityRow", "FallRow", "Participant"):
+        assert n in names, n
+    assert len(STRUCTS) > 60
+
+
+@pytest.mark.parametrize("cls", STRUCTS, ids=lambda c: c.__name__)
+def test_every_field_of_every_bound_struct_is_reachable_from_python(cls):
+    """Each field is a documented attribute (list doc + [unit]); every scalar set from Python is
+    read back, survives to_dict/from_dict and pickling, and nothing else changes."""
+    obj = cls()
+    d = obj.to_dict()
+    assert d, cls.__name__
+    changed = {}
+    for k, name in enumerate(d):
+        prop = cls.__dict__[name]
+        assert isinstance(prop, property), f"{cls.__name__}.{name}"
+        if name == "trajectory":  # the one hand-bound member (PlantConfig): the scenario's
+            continue
+        assert re.search(r"\[[^\]]+\]$", prop.__doc__ or ""), f"{cls.__name__}.{name}: no unit"
+        v = getattr(obj, name)
+        if isinstance(v, bool):
+            new = not v
+        elif isinstance(v, int) and not hasattr(type(v), "__members__"):
+            new = v + k + 1
+        elif isinstance(v, float):
+            new = 1000.0 + k + 0.25  # exact in float and double
+        else:
+            continue
+        setattr(obj, name, new)
+        assert getattr(obj, name) == new, f"{cls.__name__}.{name}"
+        changed[name] = new
+    for name, new in changed.items():
+        assert getattr(obj, name) == new, f"{cls.__name__}.{name} overwritten by another field"
+    again = cls.from_dict(obj.to_dict())
+    assert repr(again) == repr(obj)  # repr: NaN defaults compare equal
+    assert repr(pickle.loads(pickle.dumps(obj))) == repr(obj)
+    if changed:
+        assert repr(obj) != repr(cls())

@@ -54,3 +54,16 @@ def test_package_reexports_the_extension():
             assert getattr(dualmotor, n) is getattr(_dualmotor, n)
     version = (Path(__file__).resolve().parents[2] / "VERSION").read_text().strip()
     assert dualmotor.__version__ == version
+
+
+def test_the_stub_documents_every_struct_field_with_its_unit():
+    text = STUB.read_text()
+    _, members = _stub_names()
+    structs = [c for _, c in inspect.getmembers(_dualmotor, inspect.isclass)
+               if hasattr(c, "to_dict") and hasattr(c, "from_dict")
+               and all(isinstance(c.__dict__.get(k), property) for k in c().to_dict())]
+    assert len(structs) > 60
+    for cls in structs:
+        for name in cls().to_dict():
+            assert name in members[cls.__name__], f"{cls.__name__}.{name} not in the stub"
+    assert "output speed [m/s]" in text  # LiftStatus.v0, from its field list

@@ -1,10 +1,14 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 /// @file
-/// Field lists: every Config struct has one static `visit_fields(v)` that calls
-/// `v(name, member pointer, unit, doc)` once per field, in declaration order. The list drives
-/// the Python bindings, the robot description files (JSON), the validation paths of their
-/// errors and docs/parameters.md. It is compile-time only: nothing here runs in a control step.
+/// Field lists: every bound struct (the Config structs, the inputs and outputs such as
+/// Measurements, Command, PidOutput, the status structs such as LiftStatus and SafetyFault, and
+/// the simulator's scenario and result structs) has one static `visit_fields(v)`, written in the
+/// struct next to its members, that calls `v(name, member pointer, unit, doc)` once per data
+/// member, in declaration order. The lists drive the Python bindings (every attribute and its
+/// docstring), the robot description files (JSON), the validation paths of their errors and
+/// docs/parameters.md; tests/test_robot_io.cpp checks that every data member is listed. They
+/// are compile-time only: nothing here runs in a control step.
 
 #include <cstddef>
 #include <type_traits>

@@ -295,8 +295,12 @@ int run(const Args& a, const dsim::Robot& robot) {
     }
   }
   json options = json::parse(dsim::campaign_options_json(opt));
-  // The robot is part of the options: a resume with another robot file is refused.
-  options["robot"] = json::parse(dsim::robot_to_json(robot));
+  // Another robot than the built-in prototype is part of the options, so that a resume with
+  // another robot file is refused; the prototype's options stay those of the Python/Dask driver.
+  dsim::Robot proto = dsim::prototype_robot();
+  proto.name = robot.name;
+  proto.notes = robot.notes;
+  if (!dsim::same_robot(robot, proto)) options["robot"] = json::parse(dsim::robot_to_json(robot));
   json manifest;
   const std::string dir = a.out;
   const std::string manifest_path = dir.empty() ? "" : dir + "/manifest.json";

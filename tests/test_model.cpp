@@ -296,9 +296,9 @@ TEST_CASE("invalid parameters produce messages naming field, value and range",
   v.format(buf, sizeof buf);
   const std::string msg(buf);
   INFO(msg);
-  CHECK(msg.find("actuator.R2 = -18 is outside the valid range (0, inf)") != std::string::npos);
+  CHECK(msg.find("actuator.R2 = -18 is outside the valid range (0, 10000]") != std::string::npos);
   CHECK(msg.find("actuator.r = nan") != std::string::npos);
-  CHECK(msg.find("actuator.em1.peak_torque = 0.01 is outside the valid range [0.151, inf)") !=
+  CHECK(msg.find("actuator.em1.peak_torque = 0.01 is outside the valid range [0.151, 1000]") !=
         std::string::npos);
   CHECK(msg.find("must be >= continuous_torque") != std::string::npos);
   CHECK(msg.find("actuator.brake.static_ratio = 0.5 is outside the valid range [1, 3]") !=

@@ -61,7 +61,7 @@ def test_invalid_parameters_raise_value_error_naming_the_field():
     p.R2 = -18.0
     p.brake.static_ratio = 0.5
     msgs = p.validate()
-    assert any("actuator.R2 = -18 is outside the valid range (0, inf)" in m for m in msgs)
+    assert any("actuator.R2 = -18 is outside the valid range (0, 10000]" in m for m in msgs)
     with pytest.raises(ValueError, match=r"actuator\.R2"):
         dm.capabilities(p)
     with pytest.raises(ValueError, match=r"static_ratio"):

@@ -851,3 +851,28 @@ TEST_CASE("no false trip: every embedded scenario runs without a fault", "[fault
     CHECK(!rig.visited(Mode::kFault));
   }
 }
+
+// Assisted walking at the campaign's lowest unloading force (50 N) for light and heavy
+// patients: the strap-slack check (20 N for 0.1 s at a set-point of at least 40 N) stays quiet.
+TEST_CASE("no false trip: assisted walking at 50 N unloading", "[fault]") {
+  for (const double mass : {40.0, 70.0, 120.0}) {
+    Setup s = setup("walking");
+    s.scenario.patient.mass = mass;
+    s.scenario.patient.initial_strap_force = 50.0;
+    for (std::size_t i = 0; i < s.scenario.event_count; ++i) {
+      if (s.scenario.events[i].action == sim::OperatorAction::kAssist)
+        s.scenario.events[i].value = 50;
+      if (s.scenario.events[i].action == sim::OperatorAction::kSetMass)
+        s.scenario.events[i].value = mass;
+    }
+    REQUIRE(sim::make_sim_config(s.scenario, sim::prototype_sim_config(), s.sim));
+    Rig<double> rig(s.scenario, s.lift, s.sim);
+    double fmin = 1e9;
+    rig.observe = [&](double t, const Command<double>&) {
+      if (t > 2.0) fmin = std::min(fmin, double(rig.controller().status().force_measured));
+    };
+    rig.run_until(s.scenario.sim.duration);
+    CAPTURE(mass, fmin, dualmotor::to_string(rig.controller().status().fault.cause));
+    CHECK(rig.controller().status().mode == Mode::kAssistance);
+  }
+}

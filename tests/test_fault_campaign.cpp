@@ -821,6 +821,19 @@ TEMPLATE_TEST_CASE("safety monitor: screening and supervision, unit level", "[fa
     CHECK(!s2.latched());  // 80 ms < slack_time
     for (int i = 0; i < 10; ++i) s2.supervise(sl, S(0.004));
     CHECK(s2.fault().cause == FaultCause::kStrapSlack);
+    // A 10 Hz load cell: one low sample is held for 100 ms (25 periods). Slack is decided over
+    // slack_samples samples, so one or two low samples are not enough, the third is.
+    SafetyMonitor<S> s4(cfg.safety, p);
+    REQUIRE(cfg.safety.slack_samples == 3);
+    for (int cell = 1; cell <= 3; ++cell) {
+      for (int i = 0; i < 25; ++i) {
+        sl.force_new = i == 0;
+        s4.supervise(sl, S(0.004));
+        CAPTURE(cell, i);
+        CHECK(s4.latched() == (cell == 3));
+      }
+    }
+    sl.force_new = true;
     // A low set-point (ramping in, or a patient who needs no help) is not slack.
     SafetyMonitor<S> s3(cfg.safety, p);
     sl.force_desired = S(30);

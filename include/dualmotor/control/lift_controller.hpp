@@ -272,6 +272,7 @@ class LiftController {
     sup.assisting = mode == Mode::kAssistance;
     sup.force = m.force;
     sup.force_desired = assistance_.force_desired();
+    sup.force_new = in.force_new;
     safety_.supervise(sup, dt);
     safety_.step(m, dt);
     st.fault_present = safety_.current().active();

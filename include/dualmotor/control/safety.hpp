@@ -222,6 +222,7 @@ struct SafetyConfig {
   S em1_tracking_time = S(0.25);     ///< ... for longer than this (HF modes) [s]
   S slack_force = S(20);             ///< Assistance: strap below this is slack [N]
   S slack_time = S(0.1);             ///< ... for longer than this (set-point >= 2x it) [s]
+  int slack_samples = 3;             ///< ... and over this many load-cell samples in a row [-]
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
@@ -246,6 +247,7 @@ struct SafetyConfig {
     v.range(section, "em1_tracking_time", em1_tracking_time, 1e-3, 10.0);
     v.range(section, "slack_force", slack_force, 0.0, 1e4);
     v.range(section, "slack_time", slack_time, 1e-3, 10.0);
+    v.range(section, "slack_samples", slack_samples, 1, 100);
   }
   /// Every invalid field.
   Validation validate() const noexcept {
@@ -292,6 +294,8 @@ struct SafetyConfig {
     v("slack_force", &SafetyConfig::slack_force, "N", "Assistance: strap below this is slack");
     v("slack_time", &SafetyConfig::slack_time, "s",
       "... for longer than this (set-point >= 2x it)");
+    v("slack_samples", &SafetyConfig::slack_samples, "-",
+      "... and over this many load-cell samples in a row");
   }
 };
 
@@ -304,6 +308,7 @@ struct Supervision {
   bool assisting = false;       ///< Assistance: the strap must stay taut
   S force = S(0);               ///< load-cell value [N]
   S force_desired = S(0);       ///< unloading force set-point in use [N]
+  bool force_new = true;        ///< `force` is a new load-cell sample (first period it is seen)
 };
 
 /// Checks measurements every period and latches the first fault.
@@ -366,6 +371,7 @@ class SafetyMonitor {
     super_ = SafetyFault{};
     track_time_ = S(0);
     slack_time_ = S(0);
+    slack_count_ = 0;
   }
 
   /// Screens this period's raw measurements (see the class comment): returns what the
@@ -445,10 +451,14 @@ class SafetyMonitor {
     if (track_time_ > cfg_.em1_tracking_time) {
       super_ = make(FaultCause::kEm1Tracking, MeasurementField::kW1, err, track_w1_);
     }
+    // Slack for slack_time and over slack_samples load-cell samples in a row: with a slow load
+    // cell one low sample is held for a whole cell period (100 ms at 10 Hz), which a walking
+    // patient's brief unloading of a lightly set strap produces; a detached strap stays low.
     const bool slack =
         in.assisting && in.force_desired >= S(2) * cfg_.slack_force && in.force < cfg_.slack_force;
     slack_time_ = slack ? slack_time_ + h : S(0);
-    if (!super_.active() && slack_time_ > cfg_.slack_time) {
+    slack_count_ = slack ? slack_count_ + (in.force_new ? 1 : 0) : 0;
+    if (!super_.active() && slack_time_ > cfg_.slack_time && slack_count_ >= cfg_.slack_samples) {
       super_ = make(FaultCause::kStrapSlack, MeasurementField::kForce, in.force, cfg_.slack_force);
     }
     if (super_.active() && !latched_.active()) latched_ = super_;
@@ -634,6 +644,7 @@ class SafetyMonitor {
   SafetyFault super_{};
   S track_time_ = S(0);
   S slack_time_ = S(0);
+  int slack_count_ = 0;
   SafetyFault latched_{};
   SafetyFault current_{};
   bool have_time_ = false;

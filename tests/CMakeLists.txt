@@ -6,6 +6,7 @@ include(Catch)
 add_library(dualmotor_test_main STATIC support/catch_main.cpp support/alloc_counter.cpp)
 target_link_libraries(dualmotor_test_main PUBLIC Catch2::Catch2 dualmotor::dualmotor dualmotor_dev_flags)
 target_include_directories(dualmotor_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(dualmotor_test_main PUBLIC DUALMOTOR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Every tests/test_*.cpp is one test executable; each Catch2 test case becomes a CTest test.
 file(GLOB DUALMOTOR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)

@@ -16,17 +16,14 @@
 #include "dualmotor_sim/identification.hpp"
 #include "dualmotor_sim/robot_io.hpp"
 #include "dualmotor_sim/scenario_io.hpp"
+#include "support/repo_file.hpp"
 
 using namespace dualmotor;
 using namespace dualmotor::sim;
 
 namespace {
 
-std::string repo_file(const std::string& rel) {
-  std::string here = __FILE__;  // .../tests/test_robot_io.cpp
-  here = here.substr(0, here.rfind('/'));
-  return here.substr(0, here.rfind('/')) + "/" + rel;
-}
+using dualmotor::test::repo_file;
 
 // Sets every leaf field of `x` to a value no default has (counter `k` makes each distinct).
 template <typename T>
@@ -114,7 +111,7 @@ TEST_CASE("every field of every field list is written and read back", "[robot]")
   int k = 0, lift_leaves = 0, sim_leaves = 0;
   perturb(r.lift, k, lift_leaves);
   perturb(r.sim, k, sim_leaves);
-  CHECK(lift_leaves == 140);  // update when a field list grows
+  CHECK(lift_leaves == 147);  // update when a field list grows
   CHECK(sim_leaves == 105);
   const std::string text = robot_to_json(r);
   // Every leaf appears in the file once: count the "key": value pairs that are not objects.

@@ -8,15 +8,12 @@
 #include <string>
 
 #include "dualmotor_sim/robot_io.hpp"
+#include "support/repo_file.hpp"
 
 using namespace dualmotor::sim;
 
 namespace {
-std::string repo_file(const std::string& rel) {
-  std::string here = __FILE__;
-  here = here.substr(0, here.rfind('/'));
-  return here.substr(0, here.rfind('/')) + "/" + rel;
-}
+using dualmotor::test::repo_file;
 }  // namespace
 
 TEST_CASE("docs/parameters.md is the generated parameter table", "[robot][docs]") {

@@ -217,8 +217,15 @@ def test_lift_controller_goes_to_the_safe_state_on_bad_measurements():
     dt = 0.004
     cmd = c.step(_measurements(dt), dm.OperatorInput(), dt)
     assert c.status.mode == dm.Mode.TRANSFER
-    cmd = c.step(_measurements(2 * dt, force=math.inf), dm.OperatorInput(), dt)
-    st = c.status
+    # Non-finite load-cell samples are dropped (the last good one is held) until
+    # force_nonfinite_samples arrive in a row; that one faults.
+    n = cfg.safety.force_nonfinite_samples
+    assert n >= 1
+    for k in range(1, n + 1):
+        cmd = c.step(_measurements((1 + k) * dt, force=math.inf), dm.OperatorInput(), dt)
+        st = c.status
+        if k < n:
+            assert st.mode == dm.Mode.TRANSFER
     assert st.mode == dm.Mode.FAULT and st.fault.cause == dm.FaultCause.NON_FINITE
     safe = dm.safe_command(cfg.brake)
     assert cmd == safe

@@ -129,7 +129,10 @@ def test_nan_and_huge_inputs_do_not_crash():
     assert not fit.ok
     k = dm.Kinematics(P)
     assert np.isnan(k.output_speed(math.nan, 1.0))
-    pid = dm.Pid(dm.PidConfig(kp=1e308, output_min=-1e308, output_max=1e308))
+    # A gain at the double range is refused with the field and its range, not run to inf.
+    with pytest.raises(ValueError, match=r"kp = 1e\+308 is outside the valid range"):
+        dm.Pid(dm.PidConfig(kp=1e308, output_min=-1e308, output_max=1e308))
+    pid = dm.Pid(dm.PidConfig(kp=1e6, output_min=-1e6, output_max=1e6))
     out = pid.step(1e308, -1e308, 0.0, 0.01)
     assert out.input_rejected and math.isfinite(out.output)
     sim = dm.SimulatedActuator()

@@ -9,7 +9,8 @@ both). One command:
 Reads the Google Benchmark JSON files (bench_*.json, aggregates of repetitions), the callgrind
 instruction counts (callgrind_{float,double}.txt + .bench.json) and the Python comparison
 (python.json); writes the tables, the machine, the ratios, the targets and the Cortex-M4F
-estimate. The profiling notes come from bench/PROFILING.md (appended verbatim).
+estimate. The M4F measurements come from bench/M4F.md and the profiling notes from
+bench/PROFILING.md (both appended verbatim).
 """
 from __future__ import annotations
 
@@ -418,6 +419,14 @@ def main(argv=None):
               f"{fmt(cpu_ms)} ms ({fmt(60e3 / cpu_ms, 0)}×) | "
               f"{fmt(e.get('allocs_per_iter', 0), 0)} |")
     w("")
+
+    # ---- measured on the M4F (bench/M4F.md, verbatim) ----
+    m4f = os.path.join(os.path.dirname(__file__), "..", "bench", "M4F.md")
+    if os.path.exists(m4f):
+        with open(m4f, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+        w("\n".join(x for x in lines if not x.startswith("<!--")).strip("\n"))
+        w("")
 
     # ---- instruction counts and M4F ----
     w("## Instruction counts and a Cortex-M4F @ 168 MHz estimate")

@@ -103,6 +103,8 @@ const dualmotor::Issue* issue_for(const Validation& v, const std::string& path) 
   }
   return nullptr;
 }
+// A pointer into a temporary Validation would dangle.
+const dualmotor::Issue* issue_for(Validation&&, const std::string&) = delete;
 
 template <typename S>
 bool finite(S v) {
@@ -345,7 +347,8 @@ TEMPLATE_TEST_CASE(
         }
       });
       if (!is_float) break;
-      const dualmotor::Issue* is = issue_for(c.validate(), path);
+      const Validation issues = c.validate();  // kept: `is` points into it
+      const dualmotor::Issue* is = issue_for(issues, path);
       if (is == nullptr) continue;  // checked by the test above
       // The end of the range on the probe's side; an open end is approached from inside.
       double end = probe > 0 ? is->hi : is->lo;

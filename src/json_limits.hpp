@@ -48,11 +48,12 @@ inline std::string json_limits_error(const std::string& text) {
   return "";
 }
 
-/// Reads the file `path` into `text` unless it is larger than kMaxJsonBytes (also from a pipe:
-/// at most kMaxJsonBytes + 1 bytes are read); "" on success, else the message (no path).
-inline std::string read_json_file(const std::string& path, std::string& text) {
+/// Reads the `kind` file ("robot", "scenario") `path` into `text` unless it is larger than
+/// kMaxJsonBytes (also from a pipe: at most kMaxJsonBytes + 1 bytes are read); "" on success,
+/// else the message, starting with the path.
+inline std::string read_json_file(const std::string& path, const char* kind, std::string& text) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return "cannot open the file for reading";
+  if (!in) return path + ": cannot open the " + kind + " file for reading";
   text.clear();
   char buf[65536];
   while (in) {
@@ -61,11 +62,11 @@ inline std::string read_json_file(const std::string& path, std::string& text) {
     if (got <= 0) break;
     text.append(buf, static_cast<std::size_t>(got));
     if (text.size() > kMaxJsonBytes) {
-      return "the file is larger than " + std::to_string(kMaxJsonBytes) +
+      return path + ": the file is larger than " + std::to_string(kMaxJsonBytes) +
              " bytes, the most accepted";
     }
   }
-  if (in.bad()) return "read error";
+  if (in.bad()) return path + ": read error";
   return "";
 }
 

@@ -546,13 +546,10 @@ RobotLoad parse_robot(const std::string& text, const std::string& origin, bool c
 
 RobotLoad load_robot_file(const std::string& path) {
   std::string text;
-  const std::string err = detail::read_json_file(path, text);
+  const std::string err = detail::read_json_file(path, "robot", text);
   if (!err.empty()) {
     RobotLoad r;
-    r.error = path + ": " +
-              (err == "cannot open the file for reading"
-                   ? std::string("cannot open the robot file for reading")
-                   : err);
+    r.error = err;
     return r;
   }
   return parse_robot(text, path);

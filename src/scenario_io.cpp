@@ -470,13 +470,10 @@ std::string scenario_cost_error(const Scenario& s) {
 
 ScenarioLoad load_scenario_file(const std::string& path) {
   std::string text;
-  const std::string err = detail::read_json_file(path, text);
+  const std::string err = detail::read_json_file(path, "scenario", text);
   if (!err.empty()) {
     ScenarioLoad r;
-    r.error = path + ": " +
-              (err == "cannot open the file for reading"
-                   ? std::string("cannot open the scenario file for reading")
-                   : err);
+    r.error = err;
     return r;
   }
   return parse_scenario(text, path);

@@ -6,10 +6,17 @@
 #   build/coverage/coverage.html (+ per-file pages), coverage.txt (lines), branches.txt,
 #   safety.txt (branches of the safety monitor, the FSM and the fall arrest).
 #   JOBS=n  build and test jobs (default 2)
+# ccache is used when installed (its hits keep a rebuild of an unchanged tree to seconds); each
+# phase's wall time is printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=build/coverage
 jobs=${JOBS:-2}
+start=$SECONDS
+launcher=()
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
 
 if ! command -v gcovr >/dev/null; then
   echo "coverage: installing gcovr"
@@ -20,17 +27,26 @@ if ! command -v gcovr >/dev/null; then
 fi
 
 bash scripts/setup.sh
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+# Debug (assertions on) without -g: gcov needs no debug information, and leaving it out saves
+# a good part of each compile and link.
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG= \
   -DCMAKE_CXX_FLAGS="--coverage -O0 -fno-inline" -DCMAKE_EXE_LINKER_FLAGS=--coverage \
   -DCMAKE_SHARED_LINKER_FLAGS=--coverage -DDUALMOTOR_BUILD_PYTHON=ON \
   -DDUALMOTOR_BUILD_BENCHMARKS=OFF -DDUALMOTOR_BUILD_DOCS=OFF -DPython_EXECUTABLE=/usr/bin/python3 \
-  >/dev/null
-cmake --build "$build" -j "$jobs"
+  "${launcher[@]}" >/dev/null
+# Everything the default suite runs; not the compile-only checks (dualmotor_core_noexcept, the
+# -fno-exceptions build of the core) or the C++ examples, which no test executes.
+mapfile -t targets < <(ninja -C "$build" -t targets | grep -v '^cmake_object_order' |
+  grep -v / | cut -d: -f1 | grep -Ev '^(all|test|install|list_install_components|edit_cache)$' |
+  grep -Ev '^(rebuild_cache|build.ninja|clean|help|dualmotor_core_noexcept|example_.*)$')
+cmake --build "$build" -j "$jobs" --target "${targets[@]}"
+built=$SECONDS
 find "$build" -name '*.gcda' -delete
 # The default suite (as `make test`); a failing test is reported but the report is still made.
 ctest --test-dir "$build" -j "$jobs" -LE stress --output-on-failure >"$build/ctest.log" 2>&1 ||
   echo "coverage: some tests failed (see $build/ctest.log); the report covers the run as it was"
 tail -3 "$build/ctest.log"
+tested=$SECONDS
 
 common=(-r . "$build" --filter 'include/dualmotor/' --filter 'src/'
         --exclude-unreachable-branches --exclude-throw-branches)
@@ -43,3 +59,5 @@ gcovr "${safety[@]}" --branches --txt "$build/safety.txt" >/dev/null
 echo "coverage: $build/coverage.html, $build/coverage.txt, $build/branches.txt"
 echo "branches of the safety monitor, the FSM and the fall arrest ($build/safety.txt):"
 cat "$build/safety.txt"
+echo "coverage: wall time build $((built - start)) s, tests $((tested - built)) s," \
+  "report $((SECONDS - tested)) s"

@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 root=$PWD
 out=build/coverage/headers
 tests=(test_fsm test_fall test_arrest_planner test_lift_controller test_robustness test_lift_model
-       test_config_ranges test_fall_detection test_brake test_coverage_gaps test_coverage_safety)
+       test_config_ranges test_fall_detection test_brake test_coverage_gaps test_coverage_safety
+       test_coverage_lift)
 mkdir -p "$out" "$out/generated/dualmotor"
 command -v gcovr >/dev/null || { echo "coverage: gcovr missing (make coverage installs it)" >&2; exit 1; }
 version=$(head -1 VERSION)

@@ -1062,12 +1062,24 @@ TEST_CASE("safety supervise: EM1 tracking and strap slack need their time; track
     }
     CHECK(only.fault().cause == FaultCause::kStrapSlack);
   }
-  // A latched fault stays the first cause.
+  // A taut strap (at slack_force or above) is never slack.
+  {
+    SafetyMonitor<double> mon(cfg, p);
+    Supervision<double> taut = k;
+    taut.force = cfg.slack_force;
+    for (int i = 0; i < 100; ++i) mon.supervise(taut, dt);
+    CHECK_FALSE(mon.latched());
+  }
+  // A latched fault stays the first cause (raised or supervised).
   {
     SafetyMonitor<double> mon(cfg, p);
     SafetyFault f;
     f.cause = FaultCause::kInternal;
     mon.raise(f);
+    SafetyFault g;
+    g.cause = FaultCause::kStrapSlack;
+    mon.raise(g);
+    CHECK(mon.fault().cause == FaultCause::kInternal);
     for (int i = 0; i < 100; ++i) mon.supervise(s, dt);
     CHECK(mon.fault().cause == FaultCause::kInternal);
     CHECK(mon.current().cause == FaultCause::kEm1Tracking);

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <string>
+#include <type_traits>
+#include <vector>
 
 #include "dualmotor/sim/recorder.hpp"
 #include "dualmotor/sim/runner.hpp"
@@ -46,9 +48,9 @@ std::string type_name(const json& j) {
   }
 }
 
-std::string join(std::initializer_list<const char*> keys) {
+std::string join(const std::vector<std::string>& keys) {
   std::string s;
-  for (const char* k : keys) {
+  for (const std::string& k : keys) {
     if (!s.empty()) s += ", ";
     s += k;
   }
@@ -56,12 +58,10 @@ std::string join(std::initializer_list<const char*> keys) {
 }
 
 // Reports keys of `obj` not in `allowed`.
-void check_keys(const json& obj, const std::string& path,
-                std::initializer_list<const char*> allowed, Errors& e,
-                const std::string& what = "") {
+void check_keys(const json& obj, const std::string& path, const std::vector<std::string>& allowed,
+                Errors& e, const std::string& what = "") {
   for (auto it = obj.begin(); it != obj.end(); ++it) {
-    const bool known =
-        std::any_of(allowed.begin(), allowed.end(), [&](const char* k) { return it.key() == k; });
+    const bool known = std::find(allowed.begin(), allowed.end(), it.key()) != allowed.end();
     if (!known) {
       e.add(path + (path.empty() ? "" : ".") + it.key(),
             "is not a field of " + (what.empty() ? (path.empty() ? "a scenario" : path) : what) +
@@ -124,97 +124,181 @@ const json* get_object(const json& obj, const std::string& path, const char* key
   return &*it;
 }
 
-bool parse_phase_kind(const std::string& s, PhaseKind& k) {
-  for (int i = 0; i <= 5; ++i) {
-    const auto c = static_cast<PhaseKind>(i);
-    if (s == to_string(c)) {
-      k = c;
+// ---- the field lists (scenario.hpp) drive the reader and the writer ----
+
+// The names of an enum's values as the files write them, in value order.
+std::vector<std::string> names_of(PhaseKind) {
+  std::vector<std::string> out;
+  for (int i = 0; i <= 5; ++i) out.emplace_back(to_string(static_cast<PhaseKind>(i)));
+  return out;
+}
+std::vector<std::string> names_of(OperatorAction) {
+  std::vector<std::string> out;
+  for (int i = 0; i <= 5; ++i) out.emplace_back(to_string(static_cast<OperatorAction>(i)));
+  return out;
+}
+
+template <typename E>
+bool parse_enum(const std::string& s, E& out) {
+  const std::vector<std::string> names = names_of(E{});
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (s == names[i]) {
+      out = static_cast<E>(i);
       return true;
     }
   }
   return false;
 }
 
-bool parse_action(const std::string& s, OperatorAction& a) {
-  for (int i = 0; i <= 5; ++i) {
-    const auto c = static_cast<OperatorAction>(i);
-    if (s == to_string(c)) {
-      a = c;
-      return true;
-    }
-  }
-  return false;
+// One field's value from `obj[key]`, by the field's type (absent: unchanged, or an error when
+// `required`).
+void read_field(const json& obj, const std::string& path, const char* key, double& out,
+                bool required, Errors& e) {
+  get_number(obj, path, key, out, e, required);
 }
-
-void read_phase(const json& j, const std::string& path, Phase& p, Errors& e) {
-  if (!j.is_object()) {
-    e.add(path, "must be an object, got " + type_name(j));
-    return;
-  }
-  std::string kind;
-  if (!get_string(j, path, "kind", kind, e, true)) return;
-  if (!parse_phase_kind(kind, p.kind)) {
-    e.add(child(path, "kind"),
-          "= \"" + kind +
-              "\" is not a phase kind (hold, sit_to_stand, stand_to_sit, walk, move, "
-              "fall)");
-    return;
-  }
-  const std::string what = "a '" + kind + "' phase";
-  switch (p.kind) {
-    case PhaseKind::kHold:
-      check_keys(j, path, {"kind", "duration", "note"}, e, what);
-      get_number(j, path, "duration", p.duration, e, true);
-      break;
-    case PhaseKind::kSitToStand:
-    case PhaseKind::kStandToSit:
-    case PhaseKind::kMove:
-      check_keys(j, path, {"kind", "duration", "height", "note"}, e, what);
-      get_number(j, path, "duration", p.duration, e, true);
-      get_number(j, path, "height", p.height, e, true);
-      break;
-    case PhaseKind::kWalk:
-      check_keys(j, path, {"kind", "distance", "speed", "step_length", "amplitude", "note"}, e,
-                 what);
-      get_number(j, path, "distance", p.distance, e, true);
-      get_number(j, path, "speed", p.speed, e, true);
-      get_number(j, path, "step_length", p.step_length, e);
-      get_number(j, path, "amplitude", p.amplitude, e);
-      break;
-    case PhaseKind::kFall:
-      check_keys(j, path,
-                 {"kind", "duration", "residual_support", "residual_time_constant", "note"}, e,
-                 what);
-      get_number(j, path, "duration", p.duration, e, true);
-      get_number(j, path, "residual_support", p.residual_support, e);
-      get_number(j, path, "residual_time_constant", p.residual_time_constant, e);
-      break;
-  }
+void read_field(const json& obj, const std::string& path, const char* key, bool& out,
+                bool /*required*/, Errors& e) {
+  get_bool(obj, path, key, out, e);
 }
-
-void read_event(const json& j, const std::string& path, OperatorEvent& ev, Errors& e) {
-  if (!j.is_object()) {
-    e.add(path, "must be an object, got " + type_name(j));
+void read_field(const json& obj, const std::string& path, const char* key, std::uint64_t& out,
+                bool required, Errors& e) {
+  auto it = obj.find(key);
+  if (it == obj.end()) {
+    if (required) e.add(child(path, key), "is required");
     return;
   }
-  get_number(j, path, "time", ev.time, e, true);
-  std::string action;
-  if (!get_string(j, path, "action", action, e, true)) return;
-  if (!parse_action(action, ev.action)) {
-    e.add(child(path, "action"), "= \"" + action +
-                                     "\" is not an operator action (assist, transfer, move, stop, "
-                                     "set_mass, reset)");
-    return;
-  }
-  const bool has_value = ev.action == OperatorAction::kAssist ||
-                         ev.action == OperatorAction::kMove ||
-                         ev.action == OperatorAction::kSetMass;
-  if (has_value) {
-    check_keys(j, path, {"time", "action", "value", "note"}, e, "a '" + action + "' event");
-    get_number(j, path, "value", ev.value, e, true);
+  if (!it->is_number_unsigned() && !(it->is_number_integer() && it->get<long long>() >= 0)) {
+    e.add(child(path, key), "must be a non-negative integer, got " +
+                                (it->is_number() ? std::string("") + it->dump() : type_name(*it)));
   } else {
-    check_keys(j, path, {"time", "action", "note"}, e, "a '" + action + "' event");
+    out = it->get<std::uint64_t>();
   }
+}
+void read_field(const json& obj, const std::string& path, const char* key, ForceAlgorithm& out,
+                bool required, Errors& e) {
+  std::string str;
+  if (get_string(obj, path, key, str, e, required) && !parse_algorithm(str, out)) {
+    std::vector<std::string> names;
+    for (const AlgorithmName& n : kAlgorithmNames) names.emplace_back(n.name);
+    e.add(child(path, key), "= \"" + str + "\" is not a force controller (" + join(names) + ")");
+  }
+}
+// The discriminators (Phase::kind, OperatorEvent::action) are read first, by read_kinded().
+void read_field(const json&, const std::string&, const char*, PhaseKind&, bool, Errors&) {}
+void read_field(const json&, const std::string&, const char*, OperatorAction&, bool, Errors&) {}
+
+// One field's value as JSON, by the field's type.
+json field_json(double v) { return v; }
+json field_json(bool v) { return v; }
+json field_json(std::uint64_t v) { return v; }
+json field_json(ForceAlgorithm v) { return algorithm_name(v); }
+json field_json(PhaseKind v) { return to_string(v); }
+json field_json(OperatorAction v) { return to_string(v); }
+
+// A section's use of every field: optional.
+struct AllOptional {
+  template <typename P>
+  FieldUse operator()(P) const noexcept {
+    return FieldUse::kOptional;
+  }
+};
+
+// The use of T's fields for discriminator value `k` (Phase::use, OperatorEvent::use); the
+// discriminator itself is required.
+template <typename T, typename K>
+struct KindUse {
+  K k;
+  template <typename P>
+  FieldUse operator()(P member) const noexcept {
+    if constexpr (std::is_same_v<P, double T::*>) {
+      return T::use(k, member);
+    } else {
+      return FieldUse::kRequired;
+    }
+  }
+};
+
+// The keys an object of T accepts: its field list's names in use, in order, then "note".
+template <typename T, typename Use>
+std::vector<std::string> allowed_keys(const Use& use) {
+  std::vector<std::string> keys;
+  T::visit_fields([&](const char* name, auto member, const char*, const char*) {
+    if (use(member) != FieldUse::kUnused) keys.emplace_back(name);
+  });
+  keys.emplace_back("note");
+  return keys;
+}
+
+// Refuses the keys of `obj` that T does not use, then reads every field in use (only those for
+// which `pick(member)` is true), in the field list's order.
+template <typename T, typename Use, typename Pick>
+void read_fields(const json& obj, const std::string& path, T& out, const Use& use, Pick pick,
+                 Errors& e) {
+  T::visit_fields([&](const char* name, auto member, const char*, const char*) {
+    const FieldUse u = use(member);
+    if (u != FieldUse::kUnused && pick(member)) {
+      read_field(obj, path, name, out.*member, u == FieldUse::kRequired, e);
+    }
+  });
+}
+
+template <typename T>
+void read_section(const json& obj, const std::string& path, T& out, Errors& e) {
+  check_keys(obj, path, allowed_keys<T>(AllOptional{}), e);
+  read_fields(
+      obj, path, out, AllOptional{}, [](auto) { return true; }, e);
+}
+
+// A struct whose fields depend on a discriminator (`kind` member of enum type K, named
+// `kind_name`, described as `noun` in messages): fields every K value uses the same way are read
+// first, then the discriminator, then the keys are checked against the fields its value uses,
+// then the remaining fields.
+template <typename T, typename K>
+void read_kinded(const json& j, const std::string& path, T& out, K T::*kind, const char* kind_name,
+                 const char* noun, const char* article_noun, Errors& e) {
+  if (!j.is_object()) {
+    e.add(path, "must be an object, got " + type_name(j));
+    return;
+  }
+  const std::size_t n_kinds = names_of(K{}).size();
+  auto same_for_every_kind = [n_kinds](auto member) {
+    const FieldUse first = KindUse<T, K>{static_cast<K>(0)}(member);
+    for (std::size_t i = 1; i < n_kinds; ++i) {
+      if (KindUse<T, K>{static_cast<K>(i)}(member) != first) return false;
+    }
+    return true;
+  };
+  auto is_kind = [kind](auto member) {
+    if constexpr (std::is_same_v<decltype(member), K T::*>) {
+      return member == kind;
+    } else {
+      return false;
+    }
+  };
+  read_fields(
+      j, path, out, KindUse<T, K>{static_cast<K>(0)},
+      [&](auto m) { return !is_kind(m) && same_for_every_kind(m); }, e);
+  std::string name;
+  if (!get_string(j, path, kind_name, name, e, true)) return;
+  if (!parse_enum(name, out.*kind)) {
+    e.add(child(path, kind_name),
+          "= \"" + name + "\" is not " + noun + " (" + join(names_of(K{})) + ")");
+    return;
+  }
+  const KindUse<T, K> use{out.*kind};
+  check_keys(j, path, allowed_keys<T>(use), e, "a '" + name + "' " + article_noun);
+  read_fields(
+      j, path, out, use, [&](auto m) { return !is_kind(m) && !same_for_every_kind(m); }, e);
+}
+
+// The fields of `v` in use, as a JSON object.
+template <typename T, typename Use>
+json write_fields(const T& v, const Use& use) {
+  json o = json::object();
+  T::visit_fields([&](const char* name, auto member, const char*, const char*) {
+    if (use(member) != FieldUse::kUnused) o[name] = field_json(v.*member);
+  });
+  return o;
 }
 
 // "line L, column C" of byte offset `pos` in `text` (nlohmann reports a byte count).
@@ -318,10 +402,11 @@ ScenarioLoad parse_scenario(const std::string& text, const std::string& origin) 
     r.error = origin + ": the scenario must be a JSON object, got " + type_name(j);
     return r;
   }
-  check_keys(
-      j, "",
-      {"schema", "name", "description", "note", "patient", "controller", "sim", "phases", "events"},
-      e);
+  std::vector<std::string> top = {"schema", "name", "description", "note"};
+  Scenario::visit_sections([&](const char* name, auto, const char*) { top.emplace_back(name); });
+  top.emplace_back("phases");
+  top.emplace_back("events");
+  check_keys(j, "", top, e);
   std::string str;
   if (get_string(j, "", "schema", str, e) && str != "dualmotor.scenario/1") {
     e.add("schema", "= \"" + str + "\" is not supported (expected \"dualmotor.scenario/1\")");
@@ -339,47 +424,9 @@ ScenarioLoad parse_scenario(const std::string& text, const std::string& origin) 
     }
     s.set_description(str.c_str());
   }
-  if (const json* p = get_object(j, "", "patient", e)) {
-    check_keys(*p, "patient",
-               {"mass", "initial_height", "hanging", "contact_height", "contact",
-                "initial_strap_force", "note"},
-               e);
-    get_number(*p, "patient", "mass", s.patient.mass, e);
-    get_number(*p, "patient", "initial_height", s.patient.initial_height, e);
-    get_bool(*p, "patient", "hanging", s.patient.hanging, e);
-    get_number(*p, "patient", "contact_height", s.patient.contact_height, e);
-    get_bool(*p, "patient", "contact", s.patient.contact, e);
-    get_number(*p, "patient", "initial_strap_force", s.patient.initial_strap_force, e);
-  }
-  if (const json* c = get_object(j, "", "controller", e)) {
-    check_keys(*c, "controller",
-               {"algorithm", "fall_deceleration", "fall_max_force", "fall_detect_speed", "note"},
-               e);
-    if (get_string(*c, "controller", "algorithm", str, e) &&
-        !parse_algorithm(str, s.controller.algorithm)) {
-      e.add("controller.algorithm", "= \"" + str +
-                                        "\" is not a force controller (open_loop, friction_comp, "
-                                        "friction_comp_offset, pid, dob, friction_offset_dob)");
-    }
-    get_number(*c, "controller", "fall_deceleration", s.controller.fall_deceleration, e);
-    get_bool(*c, "controller", "fall_max_force", s.controller.fall_max_force, e);
-    get_number(*c, "controller", "fall_detect_speed", s.controller.fall_detect_speed, e);
-  }
-  if (const json* m = get_object(j, "", "sim", e)) {
-    check_keys(*m, "sim", {"duration", "control_rate", "physics_rate", "seed", "note"}, e);
-    get_number(*m, "sim", "duration", s.sim.duration, e);
-    get_number(*m, "sim", "control_rate", s.sim.control_rate, e);
-    get_number(*m, "sim", "physics_rate", s.sim.physics_rate, e);
-    auto it = m->find("seed");
-    if (it != m->end()) {
-      if (!it->is_number_unsigned() && !(it->is_number_integer() && it->get<long long>() >= 0)) {
-        e.add("sim.seed", "must be a non-negative integer, got " +
-                              (it->is_number() ? std::string("") + it->dump() : type_name(*it)));
-      } else {
-        s.sim.seed = it->get<std::uint64_t>();
-      }
-    }
-  }
+  Scenario::visit_sections([&](const char* name, auto member, const char*) {
+    if (const json* sec = get_object(j, "", name, e)) read_section(*sec, name, s.*member, e);
+  });
   auto ph = j.find("phases");
   if (ph != j.end()) {
     if (!ph->is_array()) {
@@ -390,7 +437,8 @@ ScenarioLoad parse_scenario(const std::string& text, const std::string& origin) 
     } else {
       for (std::size_t i = 0; i < ph->size(); ++i) {
         Phase p;
-        read_phase((*ph)[i], "phases[" + std::to_string(i) + "]", p, e);
+        read_kinded((*ph)[i], "phases[" + std::to_string(i) + "]", p, &Phase::kind, "kind",
+                    "a phase kind", "phase", e);
         s.add_phase(p);
       }
     }
@@ -405,7 +453,8 @@ ScenarioLoad parse_scenario(const std::string& text, const std::string& origin) 
     } else {
       for (std::size_t i = 0; i < ev->size(); ++i) {
         OperatorEvent o;
-        read_event((*ev)[i], "events[" + std::to_string(i) + "]", o, e);
+        read_kinded((*ev)[i], "events[" + std::to_string(i) + "]", o, &OperatorEvent::action,
+                    "action", "an operator action", "event", e);
         s.add_event(o);
       }
     }
@@ -507,61 +556,49 @@ ScenarioLoad builtin_scenario(const std::string& name) {
   return parse_scenario(text, "builtin:" + name);
 }
 
+std::string csv_columns_markdown() {
+  std::string out =
+      "# CSV log columns\n\n"
+      "<!-- Generated by csv_columns_markdown() (src/scenario_io.cpp) from the column lists; "
+      "tests/test_scenarios.cpp checks it (DUALMOTOR_UPDATE_DOCS=1 rewrites it). -->\n\n"
+      "Every scenario run's log (`--out` of the CLI, `write_csv()`, `run_scenario()` in "
+      "Python) has one row per control period and these columns, in this order: first the "
+      "recorder's own (`visit_recorder_columns()` in `include/dualmotor/sim/recorder.hpp`), then "
+      "the scenario runner's (`visit_runner_columns()` in `include/dualmotor/sim/runner.hpp`). "
+      "Each list gives a column's name, unit, meaning and the expression that fills it, so the "
+      "header and the values come from the same entry. \"(truth)\" columns come from the "
+      "simulated plant and are NaN on hardware; the others are what the controller measured, "
+      "commanded or computed. Values are written with 17 significant digits.\n\n"
+      "| # | column | unit | meaning |\n|---|---|---|---|\n";
+  auto row = [&out](std::size_t col, const char* name, const char* unit, const char* doc) {
+    out += "| " + std::to_string(col) + " | `" + name + "` | " + unit + " | " + doc + " |\n";
+  };
+  visit_recorder_columns<double>([&](std::size_t col, const char* name, const char* unit,
+                                     const char* doc, const auto&) { row(col, name, unit, doc); });
+  visit_runner_columns<double>([&](std::size_t col, const char* name, const char* unit,
+                                   const char* doc,
+                                   const auto&) { row(kColFixedCount + col, name, unit, doc); });
+  return out;
+}
+
 std::string scenario_to_json(const Scenario& s) {
   json j;
   j["schema"] = "dualmotor.scenario/1";
   j["name"] = std::string(s.name.data());
   j["description"] = std::string(s.description.data());
-  j["patient"] = {
-      {"mass", s.patient.mass},       {"initial_height", s.patient.initial_height},
-      {"hanging", s.patient.hanging}, {"contact_height", s.patient.contact_height},
-      {"contact", s.patient.contact}, {"initial_strap_force", s.patient.initial_strap_force}};
-  j["controller"] = {{"algorithm", algorithm_name(s.controller.algorithm)},
-                     {"fall_deceleration", s.controller.fall_deceleration},
-                     {"fall_max_force", s.controller.fall_max_force},
-                     {"fall_detect_speed", s.controller.fall_detect_speed}};
-  j["sim"] = {{"duration", s.sim.duration},
-              {"control_rate", s.sim.control_rate},
-              {"physics_rate", s.sim.physics_rate},
-              {"seed", s.sim.seed}};
+  Scenario::visit_sections([&](const char* name, auto member, const char*) {
+    j[name] = write_fields(s.*member, AllOptional{});
+  });
   json phases = json::array();
   for (std::size_t i = 0; i < s.phase_count; ++i) {
     const Phase& p = s.phases[i];
-    json o = {{"kind", to_string(p.kind)}};
-    switch (p.kind) {
-      case PhaseKind::kHold:
-        o["duration"] = p.duration;
-        break;
-      case PhaseKind::kSitToStand:
-      case PhaseKind::kStandToSit:
-      case PhaseKind::kMove:
-        o["duration"] = p.duration;
-        o["height"] = p.height;
-        break;
-      case PhaseKind::kWalk:
-        o["distance"] = p.distance;
-        o["speed"] = p.speed;
-        o["step_length"] = p.step_length;
-        o["amplitude"] = p.amplitude;
-        break;
-      case PhaseKind::kFall:
-        o["duration"] = p.duration;
-        o["residual_support"] = p.residual_support;
-        o["residual_time_constant"] = p.residual_time_constant;
-        break;
-    }
-    phases.push_back(o);
+    phases.push_back(write_fields(p, KindUse<Phase, PhaseKind>{p.kind}));
   }
   j["phases"] = phases;
   json events = json::array();
   for (std::size_t i = 0; i < s.event_count; ++i) {
     const OperatorEvent& ev = s.events[i];
-    json o = {{"time", ev.time}, {"action", to_string(ev.action)}};
-    if (ev.action == OperatorAction::kAssist || ev.action == OperatorAction::kMove ||
-        ev.action == OperatorAction::kSetMass) {
-      o["value"] = ev.value;
-    }
-    events.push_back(o);
+    events.push_back(write_fields(ev, KindUse<OperatorEvent, OperatorAction>{ev.action}));
   }
   j["events"] = events;
   return j.dump(2) + "\n";

@@ -4,11 +4,28 @@
 // loader's error messages (each names the field path).
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
 #include <string>
+#include <type_traits>
+#include <vector>
 
+#include "dualmotor/core/fields.hpp"
+#include "dualmotor/sim/recorder_io.hpp"
+#include "dualmotor/sim/runner.hpp"
 #include "dualmotor/sim/scenario.hpp"
+#include "dualmotor/sim/sim_params.hpp"
 #include "dualmotor_sim/scenario_io.hpp"
 #include "support/alloc_counter.hpp"
+#include "support/repo_file.hpp"
+
+#include <unistd.h>  // getpid: a log file of this process only
 
 using namespace dualmotor::sim;
 
@@ -288,4 +305,287 @@ TEST_CASE("unknown scenarios and unreadable files are clear errors", "[scenario]
   CHECK(parse_algorithm("dob", a));
   CHECK(a == dualmotor::ForceAlgorithm::kDob);
   CHECK_FALSE(parse_algorithm("f", a));
+}
+
+// ---- The field lists drive the scenario files and the CSV columns ----------------------------
+namespace {
+
+// Other values of the same type to try, in order (a small and a large relative change).
+std::vector<double> changes(double v) {
+  if (v == 0.0) return {0.125, 0.5};
+  return {v * (1.0 + 1.0 / 64.0), v * 2.0, v * 0.5};
+}
+std::vector<bool> changes(bool v) { return {!v}; }
+std::vector<std::uint64_t> changes(std::uint64_t v) { return {v + 7}; }
+std::vector<dualmotor::ForceAlgorithm> changes(dualmotor::ForceAlgorithm a) {
+  return {a == dualmotor::ForceAlgorithm::kPid ? dualmotor::ForceAlgorithm::kOpenLoop
+                                               : dualmotor::ForceAlgorithm::kPid};
+}
+
+template <typename M>
+bool same_bits(const M& a, const M& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("every field of a scenario section is read from and written to the file",
+          "[scenario][fields]") {
+  const ScenarioLoad base = builtin_scenario("complete_trial");
+  REQUIRE(base.ok);
+  std::size_t fields = 0, round_trips = 0;
+  Scenario::visit_sections([&](const char* section, auto sec_member, const char*) {
+    using Sec = std::decay_t<decltype(base.scenario.*sec_member)>;
+    Sec::visit_fields([&](const char* name, auto member, const char*, const char*) {
+      ++fields;
+      std::string text, error;
+      bool read_back = false;
+      using M = std::decay_t<decltype((base.scenario.*sec_member).*member)>;
+      for (const M value : changes((base.scenario.*sec_member).*member)) {
+        Scenario s = base.scenario;
+        (s.*sec_member).*member = value;
+        text = scenario_to_json(s);
+        // The writer writes it under its list name.
+        const nlohmann::json j = nlohmann::json::parse(text);
+        INFO(section << "." << name << " in\n" << text);
+        REQUIRE(j.at(section).contains(name));
+        // The reader puts it back into the same member.
+        const ScenarioLoad back = parse_scenario(text, "t.json");
+        if (back.ok) {
+          read_back = true;
+          CHECK(same_bits((back.scenario.*sec_member).*member, value));
+          CHECK(scenario_to_json(back.scenario) == text);
+          break;
+        }
+        error = back.error;
+      }
+      if (read_back) {
+        ++round_trips;
+      } else {  // every changed value is invalid: the refusal names this very field
+        INFO(error);
+        CHECK(error.find(std::string(section) + "." + name) != std::string::npos);
+      }
+      const nlohmann::json j = nlohmann::json::parse(text);
+      // And a file giving it a value of the wrong type is refused naming it.
+      nlohmann::json bad = j;
+      bad[section][name] = nlohmann::json::array();
+      const ScenarioLoad refused = parse_scenario(bad.dump(), "t.json");
+      CHECK_FALSE(refused.ok);
+      CHECK(refused.error.find(std::string(section) + "." + name + " must be") !=
+            std::string::npos);
+    });
+    // The unknown-key message lists exactly the section's field list (and "note").
+    nlohmann::json j = nlohmann::json::parse(scenario_to_json(base.scenario));
+    j[section]["no_such_field"] = 1;
+    std::string valid;
+    Sec::visit_fields([&](const char* name, auto, const char*, const char*) {
+      valid += std::string(valid.empty() ? "" : ", ") + name;
+    });
+    const ScenarioLoad l = parse_scenario(j.dump(), "t.json");
+    INFO(l.error);
+    CHECK(l.error.find(std::string(section) + ".no_such_field is not a field of " + section +
+                       " (valid fields: " + valid + ", note)") != std::string::npos);
+  });
+  CHECK(fields == dualmotor::field_count<PatientSpec>() + dualmotor::field_count<ControllerSpec>() +
+                      dualmotor::field_count<SimSpec>());
+  CHECK(round_trips >= fields - 1);  // patient.hanging = true is invalid with phases
+}
+
+TEST_CASE("each phase kind and event action reads and writes exactly the fields it uses",
+          "[scenario][fields]") {
+  for (int k = 0; k <= 5; ++k) {
+    Phase p;
+    p.kind = static_cast<PhaseKind>(k);
+    p.duration = 1.5;
+    p.height = p.kind == PhaseKind::kMove ? -0.25 : 0.25;
+    Scenario s;
+    s.set_name("t");
+    s.patient.initial_height = 0.9;
+    s.add_phase(p);
+    s.sim.duration = 30.0;
+    const nlohmann::json j = nlohmann::json::parse(scenario_to_json(s));
+    const nlohmann::json& o = j.at("phases").at(0);
+    std::set<std::string> in_use{"kind"}, written;
+    Phase::visit_fields([&](const char* name, auto member, const char*, const char*) {
+      if constexpr (std::is_same_v<decltype(member), double Phase::*>) {
+        if (Phase::use(p.kind, member) != FieldUse::kUnused) in_use.insert(name);
+        if (Phase::use(p.kind, member) == FieldUse::kRequired) {
+          // Without a required field the phase is refused, naming it.
+          nlohmann::json bad = j;
+          bad["phases"][0].erase(name);
+          const ScenarioLoad l = parse_scenario(bad.dump(), "t.json");
+          INFO(to_string(p.kind) << ": " << l.error);
+          CHECK(l.error.find(std::string("phases[0].") + name + " is required") !=
+                std::string::npos);
+        }
+      }
+    });
+    for (auto it = o.begin(); it != o.end(); ++it) written.insert(it.key());
+    INFO(to_string(p.kind));
+    CHECK(written == in_use);
+    const ScenarioLoad back = parse_scenario(j.dump(), "t.json");
+    INFO(back.error);
+    REQUIRE(back.ok);
+    CHECK(scenario_to_json(back.scenario) == j.dump(2) + "\n");
+  }
+  // Hand-written expectations of the file format (docs/scenarios.md), an independent oracle.
+  CHECK(Phase::use(PhaseKind::kWalk, &Phase::duration) == FieldUse::kUnused);
+  CHECK(Phase::use(PhaseKind::kWalk, &Phase::step_length) == FieldUse::kOptional);
+  CHECK(Phase::use(PhaseKind::kHold, &Phase::height) == FieldUse::kUnused);
+  CHECK(Phase::use(PhaseKind::kFall, &Phase::residual_support) == FieldUse::kOptional);
+  CHECK(OperatorEvent::use(OperatorAction::kReset, &OperatorEvent::value) == FieldUse::kUnused);
+  CHECK(OperatorEvent::use(OperatorAction::kSetMass, &OperatorEvent::value) == FieldUse::kRequired);
+  for (int a = 0; a <= 5; ++a) {
+    Scenario s;
+    s.set_name("t");
+    OperatorEvent ev;
+    ev.time = 2.5;
+    ev.action = static_cast<OperatorAction>(a);
+    ev.value = ev.action == OperatorAction::kSetMass ? 80.0 : 0.25;
+    s.add_event(ev);
+    const nlohmann::json j = nlohmann::json::parse(scenario_to_json(s));
+    const nlohmann::json& o = j.at("events").at(0);
+    CHECK(o.at("time") == 2.5);
+    CHECK(o.at("action") == to_string(ev.action));
+    CHECK(o.contains("value") == OperatorEvent::has_value(ev.action));
+    if (OperatorEvent::has_value(ev.action)) CHECK(o.at("value") == ev.value);
+    CHECK(o.size() == (OperatorEvent::has_value(ev.action) ? 3u : 2u));
+    const ScenarioLoad back = parse_scenario(j.dump(), "t.json");
+    INFO(back.error);
+    REQUIRE(back.ok);
+    CHECK(same_bits(back.scenario.events[0].value,
+                    OperatorEvent::has_value(ev.action) ? ev.value : OperatorEvent{}.value));
+  }
+}
+
+TEST_CASE("the recorder fills each column from the source its list names", "[recorder][fields]") {
+  // Every source value distinct, so a column filled from the wrong member is caught.
+  dualmotor::ActuatorTruth t;
+  t.time = 1.5;
+  t.x0 = 2.5;
+  t.v0 = 3.5;
+  t.w1 = 4.5;
+  t.w2 = 5.5;
+  t.em1_contribution = 6.5;
+  t.em2_contribution = 7.5;
+  t.tau1 = 8.5;
+  t.tau2 = 9.5;
+  t.force = 10.5;
+  t.brake_angle = 11.5;
+  t.brake_torque = 12.5;
+  t.brake_stuck = true;
+  t.patient_y = 13.5;
+  t.patient_yd = 14.5;
+  dualmotor::Measurements<double> m;
+  m.time = 2'000'000;
+  m.force = 15.5;
+  dualmotor::Command<double> c;
+  c.em1_torque = 16.5;
+  c.em1_velocity = 17.5;
+  c.em2_torque = 18.5;
+  c.brake_angle = 19.5;
+  Recorder<double> rec(3);
+  REQUIRE(rec.record(m, c, &t, 4));
+  m.time = 2'250'000;
+  REQUIRE(rec.record(m, c, nullptr, 2));  // hardware: no truth
+  // The expected value of each column by name (docs/csv_columns.md), written out by hand.
+  const std::vector<std::pair<const char*, double>> with_truth = {{"time", 1.5},
+                                                                  {"mode", 4},
+                                                                  {"x0", 2.5},
+                                                                  {"v0", 3.5},
+                                                                  {"w1", 4.5},
+                                                                  {"w2", 5.5},
+                                                                  {"em1_speed", 6.5},
+                                                                  {"em2_speed", 7.5},
+                                                                  {"tau1", 8.5},
+                                                                  {"tau2", 9.5},
+                                                                  {"tau1_cmd", 16.5},
+                                                                  {"w1_cmd", 17.5},
+                                                                  {"tau2_cmd", 18.5},
+                                                                  {"force_true", 10.5},
+                                                                  {"force_measured", 15.5},
+                                                                  {"brake_angle_cmd", 19.5},
+                                                                  {"brake_angle", 11.5},
+                                                                  {"brake_torque", 12.5},
+                                                                  {"brake_stuck", 1},
+                                                                  {"patient_y", 13.5},
+                                                                  {"patient_yd", 14.5}};
+  REQUIRE(with_truth.size() == kColFixedCount);
+  const std::set<std::string> measured = {"time",     "mode",           "tau1_cmd",       "w1_cmd",
+                                          "tau2_cmd", "force_measured", "brake_angle_cmd"};
+  for (std::size_t col = 0; col < kColFixedCount; ++col) {
+    INFO("column " << col);
+    CHECK(std::string(rec.column_name(col)) == with_truth[col].first);
+    CHECK(rec.value(0, col) == with_truth[col].second);
+    const double hw = rec.value(1, col);
+    if (col == kColTime) {
+      CHECK(hw == 0.25);  // seconds since the first row
+    } else if (measured.count(with_truth[col].first) != 0) {
+      CHECK(hw == (col == kColMode ? 2.0 : with_truth[col].second));
+    } else {
+      CHECK(std::isnan(hw));  // truth columns on hardware
+    }
+    const auto info = Recorder<double>::fixed_column(col);
+    CHECK(std::strlen(info.unit) > 0);
+    CHECK(std::strlen(info.doc) > 0);
+  }
+  CHECK(rec.column_name(kColFixedCount) == nullptr);
+}
+
+TEST_CASE("every CSV column of a scenario run is in its log and in docs/csv_columns.md",
+          "[recorder][fields][docs]") {
+  ScenarioLoad l = builtin_scenario("complete_trial");
+  REQUIRE(l.ok);
+  l.scenario.sim.duration = 0.5;
+  l.scenario.event_count = 0;
+  SimConfig sc;
+  REQUIRE(make_sim_config(l.scenario, prototype_sim_config(), sc));
+  ScenarioRunner<double> run(l.scenario, sc, dualmotor::LiftConfig<double>::prototype());
+  run.run();
+  const Recorder<double>& rec = run.recorder();
+  REQUIRE(rec.rows() > 10);
+  REQUIRE(rec.columns() == kColFixedCount + kRunColumnCount);
+  // The runner's columns hold the controller's status and the last command (read directly).
+  const auto& st = run.controller().status();
+  const std::size_t last = rec.rows() - 1;
+  CHECK(rec.value(last, kColFixedCount + kRunMass) == st.patient_mass);
+  CHECK(rec.value(last, kColFixedCount + kRunForceDesired) == st.force_desired);
+  CHECK(rec.value(last, kColFixedCount + kRunX0Measured) == st.x0);
+  CHECK(rec.value(last, kColMode) == static_cast<int>(st.mode));
+  // The CSV header: every listed column, in order, then nothing else.
+  std::vector<std::string> expected;
+  visit_recorder_columns<double>([&](std::size_t, const char* name, const char*, const char*,
+                                     const auto&) { expected.emplace_back(name); });
+  visit_runner_columns<double>([&](std::size_t, const char* name, const char*, const char*,
+                                   const auto&) { expected.emplace_back(name); });
+  const std::string path = std::string(std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp") +
+                           "/dualmotor_test_csv_columns_" + std::to_string(::getpid()) + ".csv";
+  REQUIRE(write_csv(rec, path));
+  std::ifstream in(path);
+  std::string header;
+  std::getline(in, header);
+  std::vector<std::string> got;
+  std::stringstream hs(header);
+  for (std::string col; std::getline(hs, col, ',');) got.push_back(col);
+  CHECK(got == expected);
+  std::size_t rows = 0;
+  for (std::string line; std::getline(in, line);) ++rows;
+  CHECK(rows == rec.rows());
+  in.close();
+  std::remove(path.c_str());
+  // The documentation table is the generated one, and names every column.
+  const std::string text = csv_columns_markdown();
+  for (const std::string& name : expected) {
+    CHECK(text.find("| `" + name + "` |") != std::string::npos);
+  }
+  const std::string doc = dualmotor::test::repo_file("docs/csv_columns.md");
+  const char* update = std::getenv("DUALMOTOR_UPDATE_DOCS");
+  if (update != nullptr && std::string(update) == "1") {
+    std::ofstream(doc, std::ios::binary) << text;
+  }
+  std::ifstream f(doc, std::ios::binary);
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  INFO("regenerate: DUALMOTOR_UPDATE_DOCS=1 tests/test_scenarios \"[docs]\"");
+  CHECK((ss.str() == text));
 }

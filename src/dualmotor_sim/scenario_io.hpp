@@ -52,4 +52,9 @@ inline constexpr double kMaxPhysicsSteps = 2e8;
 /// estimates and the fields to change (a within-range scenario may still need tens of GB).
 std::string scenario_cost_error(const Scenario& s);
 
+/// docs/csv_columns.md: a Markdown table of every column of a scenario run's CSV log (number,
+/// name, unit, meaning), generated from visit_recorder_columns() and visit_runner_columns(), the
+/// lists that also name and fill the columns.
+std::string csv_columns_markdown();
+
 }  // namespace dualmotor::sim

@@ -63,6 +63,18 @@ struct Transition {
   Event event;  ///< event that triggers it
   Guard guard;  ///< condition checked first
   Mode to;      ///< state after the transition (may equal `from`: an internal transition)
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings). `from` and `to` are named `from_mode` and `to_mode` (`from` is a Python
+  /// keyword). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("from_mode", &Transition::from, "-", "state the row applies to");
+    v("event", &Transition::event, "-", "event that triggers it");
+    v("guard", &Transition::guard, "-", "condition checked first");
+    v("to_mode", &Transition::to, "-",
+      "state after the transition (may equal from_mode: an internal transition)");
+  }
 };
 
 /// The transition table. Any (mode, event) pair not listed is refused (kNotAllowedInMode, or

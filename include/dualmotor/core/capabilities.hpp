@@ -25,6 +25,29 @@ struct Capabilities {
   S hs_peak_speed = S(0);         ///< HS: speed at the peak force [m/s]
   S hs_reflected_inertia = S(0);  ///< HS: `I2 R2^2 / r^2` [kg]
   S brake_max_force = S(0);       ///< strap force the fully closed brake holds, `R2 tau_B / r` [N]
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, docs). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("hf_max_force", &Capabilities::hf_max_force, "N",
+      "HF: peak force, EM1 (driver and gearbox limits)");
+    v("hf_continuous_force", &Capabilities::hf_continuous_force, "N",
+      "HF: force at EM1's continuous torque");
+    v("hf_loaded_speed", &Capabilities::hf_loaded_speed, "m/s", "HF: speed at the peak force");
+    v("hf_no_load_speed", &Capabilities::hf_no_load_speed, "m/s", "HF: speed at zero force");
+    v("hf_reflected_inertia", &Capabilities::hf_reflected_inertia, "kg",
+      "HF: EM1's inertia at the strap, I1 R1^2 / r^2");
+    v("hs_nominal_force", &Capabilities::hs_nominal_force, "N",
+      "HS: force at EM2's continuous torque");
+    v("hs_peak_force", &Capabilities::hs_peak_force, "N", "HS: force at EM2's peak torque");
+    v("hs_nominal_speed", &Capabilities::hs_nominal_speed, "m/s", "HS: speed at the nominal force");
+    v("hs_peak_speed", &Capabilities::hs_peak_speed, "m/s", "HS: speed at the peak force");
+    v("hs_reflected_inertia", &Capabilities::hs_reflected_inertia, "kg",
+      "HS: EM2's inertia at the strap, I2 R2^2 / r^2");
+    v("brake_max_force", &Capabilities::brake_max_force, "N",
+      "strap force the fully closed brake holds, R2 tau_B / r");
+  }
 };
 
 /// Computes the capabilities of `p` (which should pass `p.validate()`).

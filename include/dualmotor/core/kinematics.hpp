@@ -19,6 +19,15 @@ struct Kinematics {
   S R2 = S(18);   ///< total ratio EM2 -> drum [-]
   S r = S(0.04);  ///< drum radius [m]
 
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, docs). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("R1", &Kinematics::R1, "-", "total ratio EM1 -> drum");
+    v("R2", &Kinematics::R2, "-", "total ratio EM2 -> drum");
+    v("r", &Kinematics::r, "m", "drum radius");
+  }
+
   Kinematics() = default;
   /// Takes the ratios and the radius from the actuator parameters.
   explicit Kinematics(const ActuatorParams<S>& p) noexcept : R1(p.R1), R2(p.R2), r(p.r) {}

@@ -42,6 +42,93 @@ enum RecorderColumn : std::size_t {
   kColFixedCount          ///< number of fixed columns
 };
 
+/// What the fixed columns of one Recorder row are read from.
+/// @ingroup sim
+template <typename S = double>
+struct RecorderSource {
+  const Measurements<S>& m;    ///< the measurements the controller used
+  const Command<S>& c;         ///< the command it wrote
+  const ActuatorTruth* truth;  ///< the plant's truth (nullptr: hardware, NaN columns)
+  int mode;                    ///< controller mode, as given by the caller
+  Tick t0;                     ///< controller clock of the first row [us]
+
+  /// The truth's member `f` when the truth is known, else NaN.
+  S true_value(double ActuatorTruth::*f) const noexcept {
+    return truth != nullptr ? S(truth->*f) : std::numeric_limits<S>::quiet_NaN();
+  }
+};
+
+/// The column list of a Recorder's fixed columns: `v(column, name, unit, doc, value)` once per
+/// column, in column order, where `value(const RecorderSource<S>&)` computes the row's value.
+/// Recorder::record() fills a row and column_name() names it from this one list, so a column
+/// cannot be named in one place and filled in another (docs/csv_columns.md, generated from
+/// this list and visit_runner_columns()). The visitor is inlined: no allocation, no indirection.
+/// @ingroup sim
+template <typename S, typename V>
+constexpr void visit_recorder_columns(V&& v) {
+  using Src = RecorderSource<S>;
+  v(kColTime, "time", "s", "simulation time (truth), else seconds since the first row",
+    [](const Src& s) noexcept {
+      return s.truth != nullptr ? S(s.truth->time) : S(to_seconds<double>(s.m.time - s.t0));
+    });
+  v(kColMode, "mode", "-", "controller mode (Mode), as given by the caller",
+    [](const Src& s) noexcept { return S(s.mode); });
+  v(kColX0, "x0", "m", "strap position at the drum (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::x0); });
+  v(kColV0, "v0", "m/s", "strap speed (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::v0); });
+  v(kColW1, "w1", "rad/s", "EM1 speed (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::w1); });
+  v(kColW2, "w2", "rad/s", "EM2 speed (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::w2); });
+  v(kColEm1Contribution, "em1_speed", "m/s", "EM1's share of the strap speed, r w1 / R1 (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::em1_contribution); });
+  v(kColEm2Contribution, "em2_speed", "m/s", "EM2's share of the strap speed, r w2 / R2 (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::em2_contribution); });
+  v(kColTau1, "tau1", "N m", "EM1 applied torque (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::tau1); });
+  v(kColTau2, "tau2", "N m", "EM2 applied torque (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::tau2); });
+  v(kColTau1Command, "tau1_cmd", "N m", "EM1 torque set-point (torque mode)",
+    [](const Src& s) noexcept { return s.c.em1_torque; });
+  v(kColW1Command, "w1_cmd", "rad/s", "EM1 speed set-point (speed mode)",
+    [](const Src& s) noexcept { return s.c.em1_velocity; });
+  v(kColTau2Command, "tau2_cmd", "N m", "EM2 torque set-point",
+    [](const Src& s) noexcept { return s.c.em2_torque; });
+  v(kColForceTrue, "force_true", "N", "true strap tension (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::force); });
+  v(kColForceMeasured, "force_measured", "N", "load-cell value the controller used",
+    [](const Src& s) noexcept { return s.m.force; });
+  v(kColBrakeAngleCommand, "brake_angle_cmd", "rad", "servo angle commanded",
+    [](const Src& s) noexcept { return s.c.brake_angle; });
+  v(kColBrakeAngle, "brake_angle", "rad", "servo angle actual (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::brake_angle); });
+  v(kColBrakeTorque, "brake_torque", "N m", "brake torque magnitude applied (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::brake_torque); });
+  v(kColBrakeStuck, "brake_stuck", "-", "1 while the brake holds EM2 (w2 = 0) (truth)",
+    [](const Src& s) noexcept {
+      return s.truth == nullptr ? std::numeric_limits<S>::quiet_NaN()
+                                : (s.truth->brake_stuck ? S(1) : S(0));
+    });
+  v(kColPatientY, "patient_y", "m", "patient centre-of-mass height (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::patient_y); });
+  v(kColPatientYd, "patient_yd", "m/s", "patient centre-of-mass speed (truth)",
+    [](const Src& s) noexcept { return s.true_value(&ActuatorTruth::patient_yd); });
+}
+
+namespace detail {
+/// True when visit_recorder_columns() lists every RecorderColumn once, in order.
+constexpr bool recorder_columns_in_order() noexcept {
+  std::size_t next = 0;
+  bool ok = true;
+  visit_recorder_columns<double>([&](std::size_t col, const char*, const char*, const char*,
+                                     const auto&) { ok = ok && col == next++; });
+  return ok && next == kColFixedCount;
+}
+static_assert(recorder_columns_in_order(),
+              "visit_recorder_columns must list every RecorderColumn once, in order");
+}  // namespace detail
+
 /// Column storage for a run: `capacity` rows of `kColFixedCount + extra` values of type S,
 /// allocated at construction. record() never allocates; rows beyond the capacity are counted in
 /// dropped().
@@ -74,32 +161,10 @@ class Recorder {
       return false;
     }
     if (rows_ == 0) t0_ = m.time;
-    const S nan = std::numeric_limits<S>::quiet_NaN();
-    ActuatorTruth t;
-    if (truth != nullptr) t = *truth;
-    auto tr = [&](double v) { return truth != nullptr ? S(v) : nan; };
     S* row = &data_[rows_ * columns()];
-    row[kColTime] = truth != nullptr ? S(t.time) : S(to_seconds<double>(m.time - t0_));
-    row[kColMode] = S(mode);
-    row[kColX0] = tr(t.x0);
-    row[kColV0] = tr(t.v0);
-    row[kColW1] = tr(t.w1);
-    row[kColW2] = tr(t.w2);
-    row[kColEm1Contribution] = tr(t.em1_contribution);
-    row[kColEm2Contribution] = tr(t.em2_contribution);
-    row[kColTau1] = tr(t.tau1);
-    row[kColTau2] = tr(t.tau2);
-    row[kColTau1Command] = c.em1_torque;
-    row[kColW1Command] = c.em1_velocity;
-    row[kColTau2Command] = c.em2_torque;
-    row[kColForceTrue] = tr(t.force);
-    row[kColForceMeasured] = m.force;
-    row[kColBrakeAngleCommand] = c.brake_angle;
-    row[kColBrakeAngle] = tr(t.brake_angle);
-    row[kColBrakeTorque] = tr(t.brake_torque);
-    row[kColBrakeStuck] = truth != nullptr ? (t.brake_stuck ? S(1) : S(0)) : nan;
-    row[kColPatientY] = tr(t.patient_y);
-    row[kColPatientYd] = tr(t.patient_yd);
+    const RecorderSource<S> src{m, c, truth, mode, t0_};
+    visit_recorder_columns<S>([&](std::size_t col, const char*, const char*, const char*,
+                                  const auto& value) noexcept { row[col] = value(src); });
     for (std::size_t i = 0; i < extra_; ++i) {
       row[kColFixedCount + i] = (extra != nullptr && i < n) ? extra[i] : S(0);
     }
@@ -141,30 +206,25 @@ class Recorder {
   /// Name of column `col`; for an extra column the name given to set_extra_name() (nullptr if
   /// none was given or `col` is out of range).
   const char* column_name(std::size_t col) const noexcept {
-    static constexpr std::array<const char*, kColFixedCount> kNames = {"time",
-                                                                       "mode",
-                                                                       "x0",
-                                                                       "v0",
-                                                                       "w1",
-                                                                       "w2",
-                                                                       "em1_speed",
-                                                                       "em2_speed",
-                                                                       "tau1",
-                                                                       "tau2",
-                                                                       "tau1_cmd",
-                                                                       "w1_cmd",
-                                                                       "tau2_cmd",
-                                                                       "force_true",
-                                                                       "force_measured",
-                                                                       "brake_angle_cmd",
-                                                                       "brake_angle",
-                                                                       "brake_torque",
-                                                                       "brake_stuck",
-                                                                       "patient_y",
-                                                                       "patient_yd"};
-    if (col < kColFixedCount) return kNames[col];
+    if (col < kColFixedCount) return fixed_column(col).name;
     if (col < columns()) return names_[col - kColFixedCount];
     return nullptr;
+  }
+
+  /// Name, unit and meaning of a fixed column (from visit_recorder_columns()).
+  struct ColumnInfo {
+    const char* name = nullptr;  ///< CSV header name
+    const char* unit = nullptr;  ///< unit ("-": none)
+    const char* doc = nullptr;   ///< meaning
+  };
+  /// Name, unit and meaning of fixed column `col` (all nullptr when `col >= kColFixedCount`).
+  static ColumnInfo fixed_column(std::size_t col) noexcept {
+    ColumnInfo out;
+    visit_recorder_columns<S>(
+        [&](std::size_t c, const char* name, const char* unit, const char* doc, const auto&) {
+          if (c == col) out = ColumnInfo{name, unit, doc};
+        });
+    return out;
   }
 
  private:

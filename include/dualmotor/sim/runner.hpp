@@ -41,20 +41,55 @@ enum RunnerColumn : std::size_t {
   kRunColumnCount          ///< number of runner columns
 };
 
-/// Names of the RunnerColumn columns (CSV header).
-inline constexpr const char* kRunnerColumnNames[kRunColumnCount] = {"force_desired",
-                                                                    "force_target",
-                                                                    "fall_phase",
-                                                                    "v_ref",
-                                                                    "friction_torque",
-                                                                    "feedback_force",
-                                                                    "brake_torque_desired",
-                                                                    "brake_angle_estimate",
-                                                                    "v0_measured",
-                                                                    "x0_measured",
-                                                                    "mass",
-                                                                    "engaging",
-                                                                    "saturation"};
+/// The column list of ScenarioRunner's extra Recorder columns: `v(column, name, unit, doc,
+/// value)` once per column, in column order, where `value(const LiftStatus<S>&)` computes the
+/// row's value from the controller's status. The runner names and fills its columns from this
+/// one list (see visit_recorder_columns() for the fixed columns before them).
+/// @ingroup sim
+template <typename S, typename V>
+constexpr void visit_runner_columns(V&& v) {
+  using St = LiftStatus<S>;
+  v(kRunForceDesired, "force_desired", "N", "unloading force set-point in use (ramped)",
+    [](const St& st) noexcept { return st.force_desired; });
+  v(kRunForceTarget, "force_target", "N", "unloading force requested",
+    [](const St& st) noexcept { return st.force_target; });
+  v(kRunFallPhase, "fall_phase", "-", "FallPhase of the arrest",
+    [](const St& st) noexcept { return S(static_cast<int>(st.fall_phase)); });
+  v(kRunVRef, "v_ref", "m/s", "FallArrest EM2 loop speed reference",
+    [](const St& st) noexcept { return st.v_ref; });
+  v(kRunFrictionTorque, "friction_torque", "N m",
+    "Assistance: friction compensation in the EM2 torque",
+    [](const St& st) noexcept { return st.em2_friction_torque; });
+  v(kRunFeedbackForce, "feedback_force", "N", "Assistance: PID correction / DOB estimate",
+    [](const St& st) noexcept { return st.em2_feedback_force; });
+  v(kRunBrakeTorqueDesired, "brake_torque_desired", "N m", "brake torque the controller wants",
+    [](const St& st) noexcept { return st.brake_torque_desired; });
+  v(kRunBrakeAngleEstimate, "brake_angle_estimate", "rad", "controller's servo angle estimate",
+    [](const St& st) noexcept { return st.brake_angle_estimate; });
+  v(kRunV0Measured, "v0_measured", "m/s", "output speed from the encoders",
+    [](const St& st) noexcept { return st.v0; });
+  v(kRunX0Measured, "x0_measured", "m", "output position from the encoders, relative to reset",
+    [](const St& st) noexcept { return st.x0; });
+  v(kRunMass, "mass", "kg", "patient mass in use by the controller",
+    [](const St& st) noexcept { return st.patient_mass; });
+  v(kRunEngaging, "engaging", "-", "1 while a mode change's brake sequence runs",
+    [](const St& st) noexcept { return st.engaging ? S(1) : S(0); });
+  v(kRunSaturation, "saturation", "-", "SaturationFlag bits",
+    [](const St& st) noexcept { return S(static_cast<double>(st.saturation)); });
+}
+
+namespace detail {
+/// True when visit_runner_columns() lists every RunnerColumn once, in order.
+constexpr bool runner_columns_in_order() noexcept {
+  std::size_t next = 0;
+  bool ok = true;
+  visit_runner_columns<double>([&](std::size_t col, const char*, const char*, const char*,
+                                   const auto&) { ok = ok && col == next++; });
+  return ok && next == kRunColumnCount;
+}
+static_assert(runner_columns_in_order(),
+              "visit_runner_columns must list every RunnerColumn once, in order");
+}  // namespace detail
 
 /// The simulator configuration for scenario `s` on top of `base` (rates, seed, patient,
 /// imposed trajectory, fall instant, contact, initial strap tension). A hanging patient resting
@@ -117,7 +152,8 @@ class ScenarioRunner final : private OperatorSource<S>, private LoopObserver<S> 
                  ? record_capacity
                  : static_cast<std::size_t>(std::ceil(s.sim.duration * s.sim.control_rate)) + 1,
              kRunColumnCount) {
-    for (std::size_t i = 0; i < kRunColumnCount; ++i) rec_.set_extra_name(i, kRunnerColumnNames[i]);
+    visit_runner_columns<S>([this](std::size_t col, const char* name, const char*, const char*,
+                                   const auto&) { rec_.set_extra_name(col, name); });
     dt_ = to_seconds<S>(loop_.config().period);
     steps_total_ = static_cast<long>(std::lround(s.sim.duration * s.sim.control_rate));
     // Power-up: the controller starts once every sensor has published a sample (a HX711-class
@@ -232,19 +268,8 @@ class ScenarioRunner final : private OperatorSource<S>, private LoopObserver<S> 
     const LiftStatus<S>& st = ctrl_.status();
     if (task_.last_input().request != Request::kNone && !st.request_accepted) ++refusals_;
     S extra[kRunColumnCount];
-    extra[kRunForceDesired] = st.force_desired;
-    extra[kRunForceTarget] = st.force_target;
-    extra[kRunFallPhase] = S(static_cast<int>(st.fall_phase));
-    extra[kRunVRef] = st.v_ref;
-    extra[kRunFrictionTorque] = st.em2_friction_torque;
-    extra[kRunFeedbackForce] = st.em2_feedback_force;
-    extra[kRunBrakeTorqueDesired] = st.brake_torque_desired;
-    extra[kRunBrakeAngleEstimate] = st.brake_angle_estimate;
-    extra[kRunV0Measured] = st.v0;
-    extra[kRunX0Measured] = st.x0;
-    extra[kRunMass] = st.patient_mass;
-    extra[kRunEngaging] = st.engaging ? S(1) : S(0);
-    extra[kRunSaturation] = S(static_cast<double>(st.saturation));
+    visit_runner_columns<S>([&](std::size_t col, const char*, const char*, const char*,
+                                const auto& value) noexcept { extra[col] = value(st); });
     rec_.record(a, r.m, r.command, static_cast<int>(st.mode), extra, kRunColumnCount);
   }
 

@@ -61,8 +61,18 @@ constexpr const char* to_string(PhaseKind k) noexcept {
   return "?";
 }
 
+/// How a phase kind or an operator action uses a field (Phase::use(), OperatorEvent::use()):
+/// the JSON loader accepts only the fields in use (and requires the required ones), the writer
+/// writes only those.
+/// @ingroup sim
+enum class FieldUse : std::uint8_t {
+  kUnused = 0,    ///< not part of this kind (refused in a file)
+  kOptional = 1,  ///< may be given (its default otherwise)
+  kRequired = 2,  ///< must be given
+};
+
 /// One phase of the patient's motion. Which fields matter depends on `kind` (the JSON loader
-/// rejects fields that do not belong to the kind).
+/// rejects fields that do not belong to the kind; see use()).
 ///
 /// - hold, sit_to_stand, stand_to_sit, move, fall: `duration`.
 /// - sit_to_stand, stand_to_sit: `height` (>= 0, the rise or the descent); move: signed `height`.
@@ -95,6 +105,28 @@ struct Phase {
       "fall: leg force at the instant / body weight");
     v("residual_time_constant", &Phase::residual_time_constant, "s",
       "fall: decay time of that leg force");
+  }
+
+  /// How a phase of kind `k` uses the number field `f` (see FieldUse; `kind` itself is always
+  /// required).
+  static constexpr FieldUse use(PhaseKind k, double Phase::*f) noexcept {
+    const bool walk = k == PhaseKind::kWalk;
+    if (f == &Phase::duration) return walk ? FieldUse::kUnused : FieldUse::kRequired;
+    if (f == &Phase::height) {
+      return k == PhaseKind::kSitToStand || k == PhaseKind::kStandToSit || k == PhaseKind::kMove
+                 ? FieldUse::kRequired
+                 : FieldUse::kUnused;
+    }
+    if (f == &Phase::distance || f == &Phase::speed) {
+      return walk ? FieldUse::kRequired : FieldUse::kUnused;
+    }
+    if (f == &Phase::step_length || f == &Phase::amplitude) {
+      return walk ? FieldUse::kOptional : FieldUse::kUnused;
+    }
+    if (f == &Phase::residual_support || f == &Phase::residual_time_constant) {
+      return k == PhaseKind::kFall ? FieldUse::kOptional : FieldUse::kUnused;
+    }
+    return FieldUse::kUnused;
   }
 
   /// Length of the phase [s]: `duration`, or `distance / speed` for a walk.
@@ -196,6 +228,19 @@ struct OperatorEvent {
     v("time", &OperatorEvent::time, "s", "when it happens");
     v("action", &OperatorEvent::action, "-", "what happens");
     v("value", &OperatorEvent::value, "-", "force [N], speed [m/s] or mass [kg], by action");
+  }
+
+  /// True when action `a` takes a `value`.
+  static constexpr bool has_value(OperatorAction a) noexcept {
+    return a == OperatorAction::kAssist || a == OperatorAction::kMove ||
+           a == OperatorAction::kSetMass;
+  }
+  /// How an event of action `a` uses the number field `f` (see FieldUse; `action` itself is
+  /// always required).
+  static constexpr FieldUse use(OperatorAction a, double OperatorEvent::*f) noexcept {
+    if (f == &OperatorEvent::time) return FieldUse::kRequired;
+    if (f == &OperatorEvent::value) return has_value(a) ? FieldUse::kRequired : FieldUse::kUnused;
+    return FieldUse::kUnused;
   }
 
   /// Appends every invalid field (prefix `section`, e.g. "events[1]").
@@ -373,6 +418,16 @@ struct Scenario {
   std::size_t phase_count = 0;                             ///< phases in use
   std::array<OperatorEvent, kScenarioMaxEvents> events{};  ///< operator schedule, by time
   std::size_t event_count = 0;                             ///< events in use
+
+  /// The sections that are plain field-list structs: `v(name, member pointer, doc)` for each,
+  /// in file order (the JSON loader and writer, the bindings). The other parts (name,
+  /// description, phases, events) have their own formats. Never called in a control step.
+  template <typename V>
+  static void visit_sections(V&& v) {
+    v("patient", &Scenario::patient, "the patient (PatientSpec)");
+    v("controller", &Scenario::controller, "controller settings (ControllerSpec)");
+    v("sim", &Scenario::sim, "rates, length, seed (SimSpec)");
+  }
 
   /// Sets the name (truncated to the capacity).
   void set_name(const char* s) noexcept { detail::copy_text(name.data(), name.size(), s); }

@@ -613,9 +613,11 @@ class LiftController {
 
   DUALMOTOR_ALWAYS_INLINE Command<S> output_stage(Command<S> c, const ModeInput<S>& in,
                                                   const OperatorInput<S>& op) noexcept {
-    const bool finite = is_finite(c.em1_velocity) && is_finite(c.em1_torque) &&
-                        is_finite(c.em2_torque) && is_finite(c.brake_torque) &&
-                        is_finite(c.brake_angle);
+    // x - x is 0 for a finite x and NaN otherwise: one test for the five values.
+    const S nf = ((c.em1_velocity - c.em1_velocity) + (c.em1_torque - c.em1_torque)) +
+                 ((c.em2_torque - c.em2_torque) + (c.brake_torque - c.brake_torque)) +
+                 (c.brake_angle - c.brake_angle);
+    const bool finite = nf == S(0);
     if (!finite) {
       status_.saturation |= kSatNonFinite;
       SafetyFault f;

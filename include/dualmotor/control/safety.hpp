@@ -402,40 +402,22 @@ class SafetyMonitor {
       }
       return m;
     }
-    const S th[2] = {raw.theta1, raw.theta2};
-    const S w[2] = {raw.w1, raw.w2};
-    const S h = z.have_enc ? to_seconds<S>(tick_diff(raw.encoder_stamp, z.enc_stamp)) : S(0);
-    const bool judge = z.have_enc && h > S(0) && is_finite(h);
-    z.fault = SafetyFault{};  // present while a mismatch persists
-    for (int i = 0; i < 2; ++i) {
-      S ot = th[i], ow = w[i];
-      if (judge && is_finite(th[i]) && is_finite(w[i])) {
-        const S pred = z.out_theta[i] + z.out_w[i] * h;
-        const bool jump =
-            std::abs(w[i] - z.out_w[i]) > spike_w_[i] || std::abs(th[i] - pred) > spike_w_[i] * h;
-        // A value beyond the overspeed limit is not a spike to hide: step() faults on it.
-        const bool possible = std::abs(w[i]) <= (i == 0 ? w1_max_ : w2_max_);
-        if (jump && possible && !z.held[i]) {
-          ot = pred;
-          ow = z.out_w[i];
-          z.held[i] = true;
-        } else {
-          z.held[i] = false;
-          const S diff = std::abs((th[i] - z.out_theta[i]) / h - S(0.5) * (w[i] + z.out_w[i]));
-          z.mismatch[i] = diff > mismatch_w_[i] ? z.mismatch[i] + 1 : 0;
-          if (z.mismatch[i] >= cfg_.mismatch_periods && !z.fault.active()) {  // first wins
-            z.fault = make(FaultCause::kEncoderMismatch,
-                           i == 0 ? MeasurementField::kTheta1 : MeasurementField::kTheta2, diff,
-                           mismatch_w_[i]);
-          }
-        }
-      } else {
-        z.held[i] = false;
+    if (z.have_enc) {
+      const Tick d = tick_diff(raw.encoder_stamp, z.enc_stamp);
+      if (d != z.h_ticks) {  // converted when the interval changes
+        z.h_ticks = d;
+        z.h = to_seconds<S>(d);
+        z.spike_theta[0] = spike_w_[0] * z.h;
+        z.spike_theta[1] = spike_w_[1] * z.h;
       }
-      z.out_theta[i] = ot;
-      z.out_w[i] = ow;
-      set_enc(m, i, ot, ow);
     }
+    const S h = z.have_enc ? z.h : S(0);
+    const bool judge = z.have_enc && h > S(0) && is_finite(h);
+    if (z.fault.active()) z.fault = SafetyFault{};  // present while a mismatch persists
+    // Written out per encoder (no loop, no index branches): EM1, then EM2 (the first mismatch
+    // wins).
+    screen_encoder(0, judge, h, w1_max_, MeasurementField::kTheta1, m.theta1, m.w1);
+    screen_encoder(1, judge, h, w2_max_, MeasurementField::kTheta2, m.theta2, m.w2);
     z.enc_stamp = raw.encoder_stamp;
     z.have_enc = true;
     return m;
@@ -445,7 +427,7 @@ class SafetyMonitor {
   /// the same way as step(). Call once per period, before step(). @rt_safe
   const SafetyFault& supervise(const Supervision<S>& in, S dt) noexcept {
     const S h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
-    super_ = SafetyFault{};
+    if (super_.active()) super_ = SafetyFault{};
     const S err = std::abs(in.w1 - in.w1_command);
     track_time_ = in.em1_supervised && err > track_w1_ ? track_time_ + h : S(0);
     if (track_time_ > cfg_.em1_tracking_time) {
@@ -532,10 +514,16 @@ class SafetyMonitor {
     last_enc_ = m.encoder_stamp;
     have_enc_ = true;
 
-    const S vals[] = {m.theta1, m.theta2, m.w1, m.w2, m.force, dt};
-    const F fields[] = {F::kTheta1, F::kTheta2, F::kW1, F::kW2, F::kForce, F::kDt};
-    for (std::size_t i = 0; i < sizeof(vals) / sizeof(vals[0]); ++i) {
-      if (!is_finite(vals[i])) return make(FaultCause::kNonFinite, fields[i], vals[i], S(0));
+    // x - x is 0 for a finite x and NaN otherwise: one test for all six values; the ordered
+    // search (the first non-finite field is reported) only when one is not finite.
+    const S z = ((m.theta1 - m.theta1) + (m.theta2 - m.theta2)) + ((m.w1 - m.w1) + (m.w2 - m.w2)) +
+                ((m.force - m.force) + (dt - dt));
+    if (!(z == S(0))) {
+      const S vals[] = {m.theta1, m.theta2, m.w1, m.w2, m.force, dt};
+      const F fields[] = {F::kTheta1, F::kTheta2, F::kW1, F::kW2, F::kForce, F::kDt};
+      for (std::size_t i = 0; i < sizeof(vals) / sizeof(vals[0]); ++i) {
+        if (!is_finite(vals[i])) return make(FaultCause::kNonFinite, fields[i], vals[i], S(0));
+      }
     }
     if (m.faults != kFaultNone) {
       SafetyFault s = make(FaultCause::kDeviceFault, F::kNone, S(0), S(0));
@@ -548,7 +536,11 @@ class SafetyMonitor {
     if (time_back) return make_ticks(FaultCause::kClock, F::kTime, step, 0);
     if (time_jump) return make_ticks(FaultCause::kClock, F::kTime, step, max_jump_);
     if (have_step) {
-      const Tick skew = step - to_ticks(dt);
+      if (!(dt == dt_s_)) {  // the period in ticks, converted when it changes
+        dt_s_ = dt;
+        dt_ticks_ = to_ticks(dt);
+      }
+      const Tick skew = step - dt_ticks_;
       if (skew > max_skew_ || skew < -max_skew_) {
         return make_ticks(FaultCause::kClock, F::kTime, skew, max_skew_);
       }
@@ -603,6 +595,36 @@ class SafetyMonitor {
     s.limit = to_seconds<float>(limit);
     return s;
   }
+  // screen(): judges encoder `i`'s new sample (`theta`, `w`: in, the raw values; out, the
+  // values to use); `w_max` its overspeed limit.
+  DUALMOTOR_ALWAYS_INLINE void screen_encoder(int i, bool judge, S h, S w_max, MeasurementField f,
+                                              S& theta, S& w) noexcept {
+    Screen& z = sc_;
+    const S th = theta, wi = w;
+    if (judge && is_finite(th) && is_finite(wi)) {
+      const S pred = z.out_theta[i] + z.out_w[i] * h;
+      const bool jump =
+          std::abs(wi - z.out_w[i]) > spike_w_[i] || std::abs(th - pred) > z.spike_theta[i];
+      // A value beyond the overspeed limit is not a spike to hide: step() faults on it.
+      const bool possible = std::abs(wi) <= w_max;
+      if (jump && possible && !z.held[i]) {
+        theta = pred;
+        w = z.out_w[i];
+        z.held[i] = true;
+      } else {
+        z.held[i] = false;
+        const S diff = std::abs((th - z.out_theta[i]) / h - S(0.5) * (wi + z.out_w[i]));
+        z.mismatch[i] = diff > mismatch_w_[i] ? z.mismatch[i] + 1 : 0;
+        if (z.mismatch[i] >= cfg_.mismatch_periods && !z.fault.active()) {  // first wins
+          z.fault = make(FaultCause::kEncoderMismatch, f, diff, mismatch_w_[i]);
+        }
+      }
+    } else {
+      z.held[i] = false;
+    }
+    z.out_theta[i] = theta;
+    z.out_w[i] = w;
+  }
   static Tick stamp_offset(Tick stamp, Tick time) noexcept {
     return stamp == kNoStamp ? tick_diff(0, time) : tick_diff(stamp, time);
   }
@@ -627,6 +649,9 @@ class SafetyMonitor {
     bool have_enc = false;
     Tick enc_stamp = 0;
     S out_theta[2] = {S(0), S(0)};
+    Tick h_ticks = 0;                 // the last encoder interval [ticks] ...
+    S h = S(0);                       // ... in seconds
+    S spike_theta[2] = {S(0), S(0)};  // ... times spike_w_
     S out_w[2] = {S(0), S(0)};
     bool held[2] = {false, false};
     int mismatch[2] = {0, 0};
@@ -652,6 +677,8 @@ class SafetyMonitor {
   Tick last_time_ = 0;
   Tick last_enc_ = 0;
   int enc_repeats_ = 0;
+  S dt_s_ = S(0);      // check(): the last period [s] ...
+  Tick dt_ticks_ = 0;  // ... and to_ticks() of it
 };
 
 /// The safe command: brake closed at `cal.angle_max` (its torque as intent), EM1 in velocity

@@ -38,6 +38,7 @@ using dualmotor::FallDetectorConfig;
 using dualmotor::FallPhase;
 using dualmotor::ForceProfile;
 using dualmotor::Kinematics;
+using dualmotor::Measurements;
 using dualmotor::ServoTracker;
 using dualmotor::StopPrediction;
 using dualmotor::test::Rng;
@@ -1138,4 +1139,155 @@ TEST_CASE("arrest planner step: a negative time or a NaN torque fall back to the
     CHECK(a.state().brake_force_model == b.state().brake_force_model);
   }
   CHECK(a.state().brake_force_model > 0.0);  // the model moved after the dead time
+}
+
+// --------------------------------------------------------------------------------------------
+// SafetyMonitor: screen()'s first sample, both encoders at once, the slow clock, the reset
+
+namespace {
+
+// One healthy period at 250 Hz with the strap at 300 N (fresh sample).
+Measurements<double> healthy(int k) {
+  Measurements<double> m;
+  m.time = 4000 * (k + 1);
+  m.encoder_stamp = m.time;
+  m.force = 300;
+  m.force_stamp = m.time;
+  return m;
+}
+
+// screen() then step(), as the controller calls them.
+const SafetyFault& period(SafetyMonitor<double>& mon, const Measurements<double>& raw, double dt) {
+  return mon.step(mon.screen(raw), dt);
+}
+
+}  // namespace
+
+TEST_CASE("safety screen: a non-finite first load-cell sample has nothing to stand in for it",
+          "[coverage][safety]") {
+  const auto p = dualmotor::prototype_params<double>();
+  SafetyMonitor<double> mon(SafetyConfig<double>{}, p);
+  Measurements<double> m = healthy(0);
+  m.force = kNaN;
+  const Measurements<double> s = mon.screen(m);
+  CHECK(std::isnan(s.force));  // passed through: no good sample to hold
+  CHECK(mon.step(s, 0.004).cause == FaultCause::kNonFinite);
+  // After a good sample the same NaN is held (up to force_nonfinite_samples).
+  SafetyMonitor<double> held(SafetyConfig<double>{}, p);
+  CHECK_FALSE(period(held, healthy(0), 0.004).active());
+  Measurements<double> bad = healthy(1);
+  bad.force = kNaN;
+  CHECK(held.screen(bad).force == 300.0);
+}
+
+TEST_CASE("safety screen: both encoders inconsistent in the same sample, EM1's is reported",
+          "[coverage][safety]") {
+  const auto p = dualmotor::prototype_params<double>();
+  const SafetyConfig<double> cfg;
+  const double h = 0.004;
+  // Positions that move while the speeds say 0: beyond mismatch_fraction x no-load speed, but
+  // a position step below the spike threshold (spike_speed at the output), so not a spike.
+  const double w1_mis = cfg.mismatch_fraction * p.em1.no_load_speed();
+  const double w2_mis = cfg.mismatch_fraction * p.em2.no_load_speed();
+  const double step1 = 2 * w1_mis * h, step2 = 2 * w2_mis * h;
+  REQUIRE(step1 < cfg.spike_speed * p.R1 / p.r * h);
+  REQUIRE(step2 < cfg.spike_speed * p.R2 / p.r * h);
+  for (const int which : {1, 2, 3}) {  // EM1 only, EM2 only, both
+    SafetyMonitor<double> mon(cfg, p);
+    REQUIRE_FALSE(period(mon, healthy(0), h).active());
+    int n = 0;
+    for (int k = 1; k < 40 && !mon.latched(); ++k) {
+      Measurements<double> m = healthy(k);
+      m.theta1 = (which & 1) ? k * step1 : 0.0;
+      m.theta2 = (which & 2) ? k * step2 : 0.0;
+      period(mon, m, h);
+      ++n;
+    }
+    INFO("encoders " << which);
+    CHECK(mon.fault().cause == FaultCause::kEncoderMismatch);
+    CHECK(mon.fault().field == (which == 2 ? dualmotor::MeasurementField::kTheta2
+                                           : dualmotor::MeasurementField::kTheta1));
+    CHECK(n == cfg.mismatch_periods);
+  }
+}
+
+TEST_CASE("safety: a clock slower than the period is a clock fault too", "[coverage][safety]") {
+  const auto p = dualmotor::prototype_params<double>();
+  const SafetyConfig<double> cfg;
+  SafetyMonitor<double> mon(cfg, p);
+  // dt says 16 ms, the clock advances 4 ms: skew -12 ms beyond max_time_skew (10 ms).
+  REQUIRE(0.016 <= cfg.dt_max);
+  REQUIRE(0.012 > cfg.max_time_skew);
+  CHECK_FALSE(period(mon, healthy(0), 0.016).active());
+  const SafetyFault& f = period(mon, healthy(1), 0.016);
+  CHECK(f.cause == FaultCause::kClock);
+  CHECK(f.field == dualmotor::MeasurementField::kTime);
+  CHECK(f.value == Approx(-0.012));
+}
+
+TEST_CASE("safety: a reset is refused while supervise() still sees the cause",
+          "[coverage][safety]") {
+  const auto p = dualmotor::prototype_params<double>();
+  const SafetyConfig<double> cfg;
+  SafetyMonitor<double> mon(cfg, p);
+  Supervision<double> s;
+  s.em1_supervised = true;
+  s.w1 = 2 * cfg.em1_tracking_fraction * p.em1.no_load_speed();
+  int k = 0;
+  for (; k < 200 && !mon.latched(); ++k) {
+    period(mon, healthy(k), 0.004);
+    mon.supervise(s, 0.004);
+  }
+  REQUIRE(mon.fault().cause == FaultCause::kEm1Tracking);
+  // step()'s checks pass, supervise()'s cause persists: refused.
+  period(mon, healthy(k++), 0.004);
+  mon.supervise(s, 0.004);
+  CHECK_FALSE(mon.current().cause == FaultCause::kNone);
+  CHECK_FALSE(mon.request_reset());
+  CHECK(mon.latched());
+  // EM1 follows again: accepted.
+  s.w1 = 0;
+  period(mon, healthy(k++), 0.004);
+  mon.supervise(s, 0.004);
+  CHECK(mon.request_reset());
+  CHECK_FALSE(mon.latched());
+}
+
+// --------------------------------------------------------------------------------------------
+// FallArrest: a calibration weaker than the law; the planner's hand-over without a plan
+
+TEST_CASE("fall arrest: a brake calibration that cannot give the law's torque is saturated",
+          "[coverage][fall][arrest]") {
+  Arrest<double> a;
+  a.cal.k *= 0.5;  // the calibration's full torque: half the brake's 6 N m
+  const double cal_max = a.cal.max_torque();
+  FallArrest<double> fa = a.make();
+  // 150 kg at a_d = 1: (r/R2) m (g + a_d) = 3.6 N m, within the brake's 6 N m (the law is not
+  // saturated), beyond the calibration's 3 N m (the angle is).
+  const double law = 0.04 / 18 * 150 * (a.p.g + 1.0);
+  REQUIRE(law < a.p.brake.max_torque);
+  REQUIRE(law > cal_max);
+  fa.start(-1, 150);
+  const FallArrestOutput<double> o = fa.step(falling(-1.0), 0.001);
+  CHECK(o.brake_saturated);
+  CHECK(o.brake_torque == Approx(law));
+  CHECK(o.brake_angle == Approx(a.cal.angle_max));
+  // 60 kg (1.44 N m) fits both: not saturated.
+  FallArrest<double> light = a.make();
+  light.start(-1, 60);
+  CHECK_FALSE(light.step(falling(-1.0), 0.001).brake_saturated);
+}
+
+TEST_CASE("fall arrest (planner): without a valid plan the hand-over ramps EM1 at its limit",
+          "[coverage][fall][arrest][planner]") {
+  Arrest<double> a;
+  a.cfg.method = ArrestLaw::kPlanner;
+  a.cfg.max_braking_time = 0.01;
+  FallArrest<double> fa = a.make();
+  fa.start(-1, kNaN);  // no plan: no deceleration to ramp at
+  const double h = 0.001;
+  while (fa.phase() == FallPhase::kBraking) fa.step(falling(-1.0), h);
+  const double w0 = -700.0;
+  const FallArrestOutput<double> o = fa.step(falling(-1.0), h);
+  CHECK(o.em1_velocity == Approx(std::min(w0 + fa.em1_max_accel() * h, 0.0)));
 }

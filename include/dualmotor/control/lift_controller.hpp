@@ -431,21 +431,19 @@ class LiftController {
 
   DUALMOTOR_ALWAYS_INLINE ModeInput<S> inputs(const Measurements<S>& m, const OperatorInput<S>& op,
                                               S dt) noexcept {
-    ModeInput<S> in;
-    in.m = &m;
-    in.h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
-    in.v0 = model_.kin.output_speed(m.w1, m.w2);
+    const S h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
+    const S v0 = model_.kin.output_speed(m.w1, m.w2);
     const S x_abs = model_.kin.r * (m.theta1 / model_.kin.R1 + m.theta2 / model_.kin.R2);
     if (!st_.have_ref && is_finite(x_abs)) {
       st_.x0_ref = x_abs;
       st_.have_ref = true;
     }
-    in.x0 = x_abs - st_.x0_ref;
-    in.force_new = !st_.have_force_stamp || m.force_stamp != st_.last_force_stamp;
+    const bool force_new = !st_.have_force_stamp || m.force_stamp != st_.last_force_stamp;
     st_.last_force_stamp = m.force_stamp;
     st_.have_force_stamp = true;
-    in.jog = op.jog;
-    in.servo = &servo_;
+    // Every member given, in order (no zero fill of the whole struct first: a memset call per
+    // period with -Os); mass, mass_valid and force_target are set by step() after the request.
+    ModeInput<S> in{&m, v0, x_abs - st_.x0_ref, h, force_new, op.jog, S(0), false, S(0), &servo_};
     status_.v0 = in.v0;
     status_.x0 = in.x0;
     status_.force_measured = m.force;

@@ -6,6 +6,7 @@
 /// constant LiftModel derived once from the configuration (lift_model.hpp). Every command
 /// leaves through one output stage that guarantees finiteness and limits and reports limiting.
 
+#include <cstddef>
 #include <cstdint>
 
 #include "dualmotor/actuator.hpp"
@@ -444,6 +445,28 @@ class LiftController {
     // Every member given, in order (no zero fill of the whole struct first: a memset call per
     // period with -Os); mass, mass_valid and force_target are set by step() after the request.
     ModeInput<S> in{&m, v0, x_abs - st_.x0_ref, h, force_new, op.jog, S(0), false, S(0), &servo_};
+    // The initialiser is positional: ModeInput must have exactly these members in this order (a
+    // member added to it must be added here too).
+    struct Members {
+      const Measurements<S>* m;
+      S v0, x0, h;
+      bool force_new;
+      S jog, mass;
+      bool mass_valid;
+      S force_target;
+      const ServoTracker<S>* servo;
+    };
+    static_assert(sizeof(ModeInput<S>) == sizeof(Members) &&
+                      offsetof(ModeInput<S>, v0) == offsetof(Members, v0) &&
+                      offsetof(ModeInput<S>, x0) == offsetof(Members, x0) &&
+                      offsetof(ModeInput<S>, h) == offsetof(Members, h) &&
+                      offsetof(ModeInput<S>, force_new) == offsetof(Members, force_new) &&
+                      offsetof(ModeInput<S>, jog) == offsetof(Members, jog) &&
+                      offsetof(ModeInput<S>, mass) == offsetof(Members, mass) &&
+                      offsetof(ModeInput<S>, mass_valid) == offsetof(Members, mass_valid) &&
+                      offsetof(ModeInput<S>, force_target) == offsetof(Members, force_target) &&
+                      offsetof(ModeInput<S>, servo) == offsetof(Members, servo),
+                  "ModeInput's members changed: update LiftController::inputs()");
     status_.v0 = in.v0;
     status_.x0 = in.x0;
     status_.force_measured = m.force;

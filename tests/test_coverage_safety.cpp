@@ -1147,17 +1147,19 @@ TEST_CASE("arrest planner step: a negative time or a NaN torque fall back to the
 namespace {
 
 // One healthy period at 250 Hz with the strap at 300 N (fresh sample).
-Measurements<double> healthy(int k) {
-  Measurements<double> m;
+template <typename S = double>
+Measurements<S> healthy(int k) {
+  Measurements<S> m;
   m.time = 4000 * (k + 1);
   m.encoder_stamp = m.time;
-  m.force = 300;
+  m.force = S(300);
   m.force_stamp = m.time;
   return m;
 }
 
 // screen() then step(), as the controller calls them.
-const SafetyFault& period(SafetyMonitor<double>& mon, const Measurements<double>& raw, double dt) {
+template <typename S>
+const SafetyFault& period(SafetyMonitor<S>& mon, const Measurements<S>& raw, S dt) {
   return mon.step(mon.screen(raw), dt);
 }
 
@@ -1180,26 +1182,28 @@ TEST_CASE("safety screen: a non-finite first load-cell sample has nothing to sta
   CHECK(held.screen(bad).force == 300.0);
 }
 
-TEST_CASE("safety screen: both encoders inconsistent in the same sample, EM1's is reported",
-          "[coverage][safety]") {
-  const auto p = dualmotor::prototype_params<double>();
-  const SafetyConfig<double> cfg;
-  const double h = 0.004;
+TEMPLATE_TEST_CASE(
+    "safety screen: both encoders inconsistent in the same sample, EM1's is reported",
+    "[coverage][safety]", float, double) {
+  using S = TestType;
+  const auto p = dualmotor::prototype_params<S>();
+  const SafetyConfig<S> cfg;
+  const S h = S(0.004);
   // Positions that move while the speeds say 0: beyond mismatch_fraction x no-load speed, but
   // a position step below the spike threshold (spike_speed at the output), so not a spike.
-  const double w1_mis = cfg.mismatch_fraction * p.em1.no_load_speed();
-  const double w2_mis = cfg.mismatch_fraction * p.em2.no_load_speed();
-  const double step1 = 2 * w1_mis * h, step2 = 2 * w2_mis * h;
+  const S w1_mis = cfg.mismatch_fraction * p.em1.no_load_speed();
+  const S w2_mis = cfg.mismatch_fraction * p.em2.no_load_speed();
+  const S step1 = 2 * w1_mis * h, step2 = 2 * w2_mis * h;
   REQUIRE(step1 < cfg.spike_speed * p.R1 / p.r * h);
   REQUIRE(step2 < cfg.spike_speed * p.R2 / p.r * h);
   for (const int which : {1, 2, 3}) {  // EM1 only, EM2 only, both
-    SafetyMonitor<double> mon(cfg, p);
-    REQUIRE_FALSE(period(mon, healthy(0), h).active());
+    SafetyMonitor<S> mon(cfg, p);
+    REQUIRE_FALSE(period(mon, healthy<S>(0), h).active());
     int n = 0;
     for (int k = 1; k < 40 && !mon.latched(); ++k) {
-      Measurements<double> m = healthy(k);
-      m.theta1 = (which & 1) ? k * step1 : 0.0;
-      m.theta2 = (which & 2) ? k * step2 : 0.0;
+      Measurements<S> m = healthy<S>(k);
+      m.theta1 = (which & 1) ? S(k) * step1 : S(0);
+      m.theta2 = (which & 2) ? S(k) * step2 : S(0);
       period(mon, m, h);
       ++n;
     }
@@ -1251,6 +1255,19 @@ TEST_CASE("safety: a reset is refused while supervise() still sees the cause",
   mon.supervise(s, 0.004);
   CHECK(mon.request_reset());
   CHECK_FALSE(mon.latched());
+  // step()'s own cause persisting (a non-finite EM2 speed, period after period): refused too.
+  Measurements<double> bad = healthy(k++);
+  bad.w2 = kNaN;
+  REQUIRE(period(mon, bad, 0.004).cause == FaultCause::kNonFinite);
+  bad = healthy(k++);
+  bad.w2 = kNaN;
+  period(mon, bad, 0.004);
+  mon.supervise(s, 0.004);
+  CHECK_FALSE(mon.request_reset());
+  CHECK(mon.fault().cause == FaultCause::kNonFinite);
+  period(mon, healthy(k++), 0.004);
+  mon.supervise(s, 0.004);
+  CHECK(mon.request_reset());
 }
 
 // --------------------------------------------------------------------------------------------

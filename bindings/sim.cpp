@@ -818,13 +818,19 @@ void bind_robot(py::module_& m) {
            "bit-identical).")
       .def_static(
           "from_json",
-          [](const std::string& text, const std::string& origin) {
-            RobotLoad l = parse_robot(text, origin);
+          [](const std::string& text, const std::string& origin, bool allow_unstamped) {
+            RobotLoad l =
+                parse_robot(text, origin, true,
+                            allow_unstamped ? ChecksumRule::kAllowMissing : ChecksumRule::kRequire);
             if (!l.ok) throw py::value_error(l.error);
+            if (!l.warning.empty() && PyErr_WarnEx(PyExc_UserWarning, l.warning.c_str(), 1) != 0)
+              throw py::error_already_set();
             return l.robot;
           },
-          py::arg("text"), py::arg("origin") = "<string>",
-          "Parses robot JSON text (ValueError naming the JSON path and the valid range).")
+          py::arg("text"), py::arg("origin") = "<string>", py::arg("allow_unstamped") = false,
+          "Parses robot JSON text (ValueError naming the JSON path and the valid range, or a "
+          "checksum that is missing or differs from the lift config's; allow_unstamped=True "
+          "accepts a missing one with a UserWarning).")
       .def(
           "save",
           [](const Robot& r, const std::string& path) {
@@ -841,15 +847,24 @@ void bind_robot(py::module_& m) {
       .def("__repr__", [](const Robot& r) { return "Robot(name=" + repr_of(r.name) + ")"; });
   m.def(
       "load_robot",
-      [](const std::string& path) {
-        RobotLoad l = load_robot_file(path);
+      [](const std::string& path, bool allow_unstamped) {
+        RobotLoad l = load_robot_file(
+            path, allow_unstamped ? ChecksumRule::kAllowMissing : ChecksumRule::kRequire);
         if (!l.ok) throw py::value_error(l.error);
+        if (!l.warning.empty() && PyErr_WarnEx(PyExc_UserWarning, l.warning.c_str(), 1) != 0)
+          throw py::error_already_set();
         return l.robot;
       },
-      py::arg("path"),
+      py::arg("path"), py::arg("allow_unstamped") = false,
       "Loads a robot description file (JSON). ValueError naming the JSON path and the valid "
-      "range on unknown or duplicate keys, wrong types, out-of-range numbers or an invalid "
-      "configuration.");
+      "range on unknown or duplicate keys, wrong types, out-of-range numbers, an invalid "
+      "configuration, or a checksum that differs from the lift config's CRC-32 (re-stamp "
+      "after an intentional edit: dualmotor robot --stamp FILE) or is missing "
+      "(allow_unstamped=True accepts that with a UserWarning).");
+  m.def(
+      "robot_checksum", [](const Robot& r) { return robot_checksum(r); }, py::arg("robot"),
+      "The CRC-32 a robot file carries: config_checksum() of robot.lift (the lift config as "
+      "the firmware stores it, as floats).");
   m.def("prototype_robot", &prototype_robot,
         "The paper's prototype: LiftConfig.prototype() and prototype_sim_config().");
 }

@@ -87,6 +87,20 @@ dualmotor_cli_exit(robot_number_overflow 2
 dualmotor_cli_exit(robot_huge_brake 2
                    "huge_brake.json: lift.actuator.brake.max_torque = 1e\\+308 is outside the valid range"
                    capabilities --robot ${_robots}/testdata/huge_brake.json)
+# Robot checksums (docs/robots.md "Checksum"): verified, refused when stale or missing, missing
+# accepted only with --allow-unstamped (and a warning).
+dualmotor_cli_test(robot_check "prototype.json: checksum 0x[0-9a-f]+ verified"
+                   robot --check ${_robots}/prototype.json ${_robots}/alt_333_16.json
+                   ${_robots}/prototype_nc_brakes.json)
+dualmotor_cli_exit(robot_stale_checksum 2
+                   "stale_checksum.json: checksum = \"0x[0-9a-f]+\" \\(found in the file\\) but expected \"0x[0-9a-f]+\""
+                   capabilities --robot ${_robots}/testdata/stale_checksum.json)
+dualmotor_cli_exit(robot_check_stale 2 "dualmotor robot --stamp .*stale_checksum.json"
+                   robot --check ${_robots}/testdata/stale_checksum.json)
+dualmotor_cli_exit(robot_unstamped 2 "unstamped.json: checksum is missing"
+                   capabilities --robot ${_robots}/testdata/unstamped.json)
+dualmotor_cli_test(robot_allow_unstamped "warning: .*unstamped.json: checksum is missing"
+                   capabilities --robot ${_robots}/testdata/unstamped.json --allow-unstamped)
 dualmotor_cli_exit(nan_mass nonzero "--mass: Value nan is not a finite number" trial --mass nan)
 dualmotor_cli_exit(inf_walk nonzero "--walk: Value inf is not a finite number" fidelity --walk inf)
 dualmotor_cli_exit(seed_overflow nonzero

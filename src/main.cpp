@@ -548,13 +548,25 @@ static int run_cli(int argc, char** argv) {
     e.first->add_option("--robot", robot_file,
                         "Robot description file (JSON; default: the prototype)");
   }
+  bool allow_unstamped = false;
+  for (CLI::App* c : app.get_subcommands([](CLI::App*) { return true; })) {
+    if (c->get_option_no_throw("--robot") != nullptr) {
+      c->add_flag("--allow-unstamped", allow_unstamped,
+                  "Accept a --robot file without a checksum (with a warning; a wrong checksum "
+                  "is refused all the same)");
+    }
+  }
+  add_extra(dualmotor::cli::add_robot(app), "robot");
 
   dualmotor::cli::strict_numbers(app);  // no NaN, inf or saturated integer gets through
   CLI11_PARSE(app, argc, argv);
   try {
     if (!robot_file.empty()) {
-      const dsim::RobotLoad l = dsim::load_robot_file(robot_file);
+      const dsim::RobotLoad l =
+          dsim::load_robot_file(robot_file, allow_unstamped ? dsim::ChecksumRule::kAllowMissing
+                                                            : dsim::ChecksumRule::kRequire);
       if (!l.ok) throw InputError(l.error);
+      if (!l.warning.empty()) std::fprintf(stderr, "dualmotor: warning: %s\n", l.warning.c_str());
       g_robot = l.robot;
     }
     for (auto& [cmd, run] : extra) {

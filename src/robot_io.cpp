@@ -3,8 +3,10 @@
 // JSON path and the valid range; unknown and duplicate keys and out-of-range numbers are errors.
 #include "dualmotor_sim/robot_io.hpp"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -16,6 +18,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "dualmotor/control/config_checksum.hpp"
 #include "dualmotor/core/fields.hpp"
 #include "dualmotor/sim/scenario.hpp"
 #include "json_limits.hpp"
@@ -319,6 +322,85 @@ std::string where(const std::string& text, std::size_t byte) {
   return "line " + std::to_string(line) + ", column " + std::to_string(col);
 }
 
+// ---- the checksum ----
+// "0x" + 8 hex digits (either case) -> `out`.
+bool read_checksum(const json& j, std::uint32_t& out) {
+  if (!j.is_string()) return false;
+  const std::string s = j.get<std::string>();
+  if (s.size() != 10 || s[0] != '0' || (s[1] != 'x' && s[1] != 'X')) return false;
+  std::uint32_t v = 0;
+  for (std::size_t i = 2; i < s.size(); ++i) {
+    const char c = s[i];
+    std::uint32_t d = 0;
+    if (c >= '0' && c <= '9') {
+      d = static_cast<std::uint32_t>(c - '0');
+    } else if (c >= 'a' && c <= 'f') {
+      d = static_cast<std::uint32_t>(c - 'a' + 10);
+    } else if (c >= 'A' && c <= 'F') {
+      d = static_cast<std::uint32_t>(c - 'A' + 10);
+    } else {
+      return false;
+    }
+    v = (v << 4) | d;
+  }
+  out = v;
+  return true;
+}
+
+// Where the top-level object's `checksum` value and closing brace are in (valid JSON) `text`.
+struct TopLevel {
+  std::size_t value_begin = std::string::npos;  // first byte of the checksum's value
+  std::size_t value_end = std::string::npos;    // one past its last byte
+  std::size_t close = std::string::npos;        // the top-level object's '}'
+};
+
+TopLevel scan_top_level(const std::string& text) {
+  TopLevel t;
+  int depth = 0;
+  std::string last;  // the last string closed at depth 1 (before a ':' at depth 1: its key)
+  std::size_t start = 0;
+  bool in_string = false;
+  auto is_ws = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+        if (depth == 1) last = text.substr(start + 1, i - start - 1);
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+      start = i;
+    } else if (c == '{' || c == '[') {
+      ++depth;
+    } else if (c == '}' || c == ']') {
+      --depth;
+      if (depth == 0 && c == '}') t.close = i;
+    } else if (c == ':' && depth == 1 && last == "checksum" && t.value_begin == std::string::npos) {
+      std::size_t b = i + 1;
+      while (b < text.size() && is_ws(text[b])) ++b;
+      std::size_t e = b;
+      if (e < text.size() && text[e] == '"') {
+        for (++e; e < text.size() && text[e] != '"'; ++e) {
+          if (text[e] == '\\') ++e;
+        }
+        ++e;
+      } else {
+        while (e < text.size() && !is_ws(text[e]) && text[e] != ',' && text[e] != '}' &&
+               text[e] != ']')
+          ++e;
+      }
+      t.value_begin = b;
+      t.value_end = e < text.size() ? e : text.size();
+    }
+  }
+  return t;
+}
+
 // ---- the parameter table ----
 template <typename M>
 std::string cell(const M& v) {
@@ -402,7 +484,16 @@ std::string parameters_markdown(const std::vector<const Robot*>& robots) {
 
 Robot prototype_robot() { return Robot{}; }
 
-RobotLoad parse_robot(const std::string& text, const std::string& origin, bool check) {
+std::uint32_t robot_checksum(const Robot& r) { return config_checksum(r.lift); }
+
+std::string checksum_text(std::uint32_t c) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%08x", static_cast<unsigned>(c));
+  return buf;
+}
+
+RobotLoad parse_robot(const std::string& text, const std::string& origin, bool check,
+                      ChecksumRule rule) {
   RobotLoad r;
   const std::string limits = detail::json_limits_error(text);
   if (!limits.empty()) {
@@ -463,8 +554,19 @@ RobotLoad parse_robot(const std::string& text, const std::string& origin, bool c
   Errors e;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& k = it.key();
-    if (k != "schema" && k != "name" && k != "notes" && k != "lift" && k != "sim") {
-      e.add(k, "is not a field of a robot (fields: schema, name, notes, lift, sim)");
+    if (k != "schema" && k != "name" && k != "notes" && k != "lift" && k != "sim" &&
+        k != "checksum") {
+      e.add(k, "is not a field of a robot (fields: schema, name, notes, lift, sim, checksum)");
+    }
+  }
+  const auto ck = j.find("checksum");
+  if (ck != j.end()) {
+    if (read_checksum(*ck, r.stamp)) {
+      r.stamped = true;
+    } else if (rule != ChecksumRule::kIgnore) {
+      e.add("checksum",
+            "must be a string \"0x\" + 8 hex digits (the CRC-32 of lift), got " +
+                (ck->is_string() ? "\"" + ck->get<std::string>() + "\"" : type_name(*ck)));
     }
   }
   Robot& rb = r.robot;
@@ -526,6 +628,7 @@ RobotLoad parse_robot(const std::string& text, const std::string& origin, bool c
     r.error = prefix_lines(origin, e.lines);
     return r;
   }
+  r.checksum = robot_checksum(rb);
   if (!check) {
     r.ok = true;
     return r;
@@ -536,6 +639,27 @@ RobotLoad parse_robot(const std::string& text, const std::string& origin, bool c
               {"actuator", "lift.actuator"}},
              e);
   add_issues(rb.sim.validate(), {{"actuator", "sim.plant.actuator"}, {"plant", "sim.plant"}}, e);
+  const std::string restamp = "dualmotor robot --stamp " + origin;
+  if (rule != ChecksumRule::kIgnore && r.stamped && r.stamp != r.checksum) {
+    e.add("checksum",
+          "= \"" + checksum_text(r.stamp) + "\" (found in the file) but expected \"" +
+              checksum_text(r.checksum) +
+              "\" (the CRC-32 of the lift configuration as loaded): lift was edited or "
+              "corrupted after it was stamped; after an intentional edit re-stamp it: " +
+              restamp);
+  } else if (rule != ChecksumRule::kIgnore && !r.stamped) {
+    if (rule == ChecksumRule::kRequire) {
+      e.add("checksum",
+            "is missing (expected \"" + checksum_text(r.checksum) +
+                "\", the CRC-32 of the lift configuration): an unstamped robot is refused; "
+                "stamp it: " +
+                restamp);
+    } else {
+      r.warning = origin + ": checksum is missing (the CRC-32 of its lift configuration is \"" +
+                  checksum_text(r.checksum) +
+                  "\"): accepted unverified as requested; stamp it: " + restamp;
+    }
+  }
   if (!e.lines.empty()) {
     r.error = prefix_lines(origin, e.lines);
     return r;
@@ -544,7 +668,7 @@ RobotLoad parse_robot(const std::string& text, const std::string& origin, bool c
   return r;
 }
 
-RobotLoad load_robot_file(const std::string& path) {
+RobotLoad load_robot_file(const std::string& path, ChecksumRule rule) {
   std::string text;
   const std::string err = detail::read_json_file(path, "robot", text);
   if (!err.empty()) {
@@ -552,7 +676,74 @@ RobotLoad load_robot_file(const std::string& path) {
     r.error = err;
     return r;
   }
-  return parse_robot(text, path);
+  return parse_robot(text, path, true, rule);
+}
+
+RobotStamp stamp_robot_text(const std::string& text, const std::string& origin) {
+  RobotStamp s;
+  const RobotLoad l = parse_robot(text, origin, true, ChecksumRule::kIgnore);
+  if (!l.ok) {
+    s.error = l.error + "\n" + origin + ": not stamped (only a robot that loads is stamped)";
+    return s;
+  }
+  const std::string value = "\"" + checksum_text(l.checksum) + "\"";
+  const TopLevel t = scan_top_level(text);
+  s.text = text;
+  if (t.value_begin != std::string::npos) {
+    s.text.replace(t.value_begin, t.value_end - t.value_begin, value);
+  } else if (t.close != std::string::npos) {
+    std::size_t p = t.close;
+    while (p > 0 && (text[p - 1] == ' ' || text[p - 1] == '\t' || text[p - 1] == '\r' ||
+                     text[p - 1] == '\n'))
+      --p;
+    const bool empty = p > 0 && text[p - 1] == '{';
+    s.text.insert(p, std::string(empty ? "" : ",") + "\n  \"checksum\": " + value);
+  } else {
+    s.error = origin + ": not stamped: the top-level object's end was not found";
+    return s;
+  }
+  const RobotLoad again = parse_robot(s.text, origin);
+  if (!again.ok) {  // e.g. a key spelt with escapes: refuse rather than write a broken file
+    s.error = again.error + "\n" + origin + ": not stamped (the stamped text does not verify)";
+    s.text.clear();
+    return s;
+  }
+  s.checksum = again.checksum;
+  s.changed = s.text != text;
+  s.ok = true;
+  return s;
+}
+
+RobotStamp stamp_robot_file(const std::string& path) {
+  std::string text;
+  const std::string err = detail::read_json_file(path, "robot", text);
+  if (!err.empty()) {
+    RobotStamp s;
+    s.error = err;
+    return s;
+  }
+  RobotStamp s = stamp_robot_text(text, path);
+  if (!s.ok || !s.changed) return s;
+  const std::string tmp = path + ".stamp.tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << s.text;
+    out.close();
+    if (!out) {
+      std::remove(tmp.c_str());
+      s.ok = false;
+      s.error = tmp + ": cannot write the stamped robot file";
+      return s;
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    s.ok = false;
+    s.error =
+        path + ": cannot replace the file with its stamped copy (" + std::strerror(errno) + ")";
+    return s;
+  }
+  return s;
 }
 
 std::string robot_to_json(const Robot& r) {
@@ -574,6 +765,7 @@ std::string robot_to_json(const Robot& r) {
   json sim = write_struct(r.sim, static_cast<const SimConfig*>(nullptr));
   sim["plant"]["actuator"] = write_struct(r.sim.plant.actuator, &r.lift.actuator);
   j["sim"] = std::move(sim);
+  j["checksum"] = checksum_text(robot_checksum(r));
   return j.dump(2) + "\n";
 }
 

@@ -129,7 +129,9 @@ TEST_CASE("JSON loaders: nesting depth and size are limited", "[bad_input]") {
 }
 
 TEST_CASE("robot JSON: out-of-range numbers, duplicates and enumerations", "[bad_input]") {
-  const auto ok = parse_robot(minimal_robot(""), "r.json");
+  // (unstamped: accepted only when allowed explicitly, docs/robots.md "Checksum")
+  const auto ok =
+      parse_robot(minimal_robot(""), "r.json", true, dualmotor::sim::ChecksumRule::kAllowMissing);
   REQUIRE(ok.ok);
   const auto big = parse_robot(minimal_robot(R"(, "transfer_speed": 1e400)"), "r.json");
   CHECK_FALSE(big.ok);

@@ -24,8 +24,10 @@
 #include "dualmotor/sim/runner.hpp"
 #include "dualmotor_sim/experiments.hpp"
 #include "dualmotor_sim/identification.hpp"
+#include "dualmotor_sim/robot_io.hpp"
 #include "dualmotor_sim/scenario_io.hpp"
 #include "support/fault_case.hpp"
+#include "support/repo_file.hpp"
 #include "virtual/virtual_prototype.hpp"
 
 using namespace dualmotor;
@@ -63,6 +65,42 @@ Setup setup(const char* name, double duration) {
   return s;
 }
 
+// robots/prototype_nc_brakes.json is the prototype with a spring-applied EM2 brake and EM1's
+// holding brake: its brake settings go onto the scenario's prototype set-up (the file is
+// checked to differ from the prototype in nothing else, so this is that robot).
+const sim::Robot& nc_brakes_robot() {
+  static const sim::Robot r = [] {
+    const sim::RobotLoad l =
+        sim::load_robot_file(dualmotor::test::repo_file("robots/prototype_nc_brakes.json"));
+    INFO(l.error);
+    REQUIRE(l.ok);
+    sim::Robot expected = sim::prototype_robot();
+    expected.name = l.robot.name;
+    expected.notes = l.robot.notes;
+    expected.lift.actuator.brake.normally_closed = l.robot.lift.actuator.brake.normally_closed;
+    expected.sim.plant.actuator.brake.normally_closed =
+        l.robot.sim.plant.actuator.brake.normally_closed;
+    expected.sim.plant.brake.normally_closed = l.robot.sim.plant.brake.normally_closed;
+    expected.sim.plant.em1_brake = l.robot.sim.plant.em1_brake;
+    std::string diff;
+    INFO("prototype_nc_brakes.json differs from the prototype in " << diff);
+    REQUIRE(sim::same_robot(l.robot, expected, &diff));
+    REQUIRE(l.robot.sim.plant.brake.normally_closed);
+    REQUIRE(l.robot.lift.actuator.brake.normally_closed);
+    REQUIRE(l.robot.sim.plant.em1_brake.enabled);
+    return l.robot;
+  }();
+  return r;
+}
+
+void apply_nc_brakes(Setup& s) {
+  const sim::Robot& r = nc_brakes_robot();
+  s.sim.plant.brake.normally_closed = r.sim.plant.brake.normally_closed;
+  s.sim.plant.actuator.brake.normally_closed = r.sim.plant.actuator.brake.normally_closed;
+  s.lift.actuator.brake.normally_closed = r.lift.actuator.brake.normally_closed;
+  s.sim.plant.em1_brake = r.sim.plant.em1_brake;
+}
+
 // A device run: where, what, and how long after the injection time.
 struct DeviceRun {
   const char* scenario = "fall";
@@ -75,6 +113,7 @@ struct DeviceRun {
   double second_at = 0;
   InjectOptions second_opt{};
   bool normally_closed = false;       // spring-applied brake (sim and controller model)
+  bool nc_brakes = false;             // robots/prototype_nc_brakes.json's brakes (see below)
   std::function<void(Setup&)> tweak;  // scenario edits
 };
 
@@ -102,6 +141,7 @@ Ran run(const DeviceRun& d, const Extra& extra, const char* name) {
     s.sim.plant.brake.normally_closed = true;
     s.lift.actuator.brake.normally_closed = true;
   }
+  if (d.nc_brakes) apply_nc_brakes(s);
   VirtualPrototype vp(s.scenario, s.sim, s.lift, d.run);
   INFO(name << ": " << vp.error());
   REQUIRE(vp.start());
@@ -392,6 +432,33 @@ TEST_CASE("fault campaign devices: 15 ESCON fault during a fall arrest is a know
   CHECK(r.out.height_lost > x_detect - x_low + 0.1);
 }
 
+// The same fall and injection with EM1's holding brake (robots/prototype_nc_brakes.json): the
+// ESCON's fault releases its brake output, the brake engages 20 ms later and stops EM1, so the
+// HF line no longer back-drives and the EM2 brake arrests. What the holding brake buys.
+TEST_CASE("fault campaign devices: 15 ESCON fault during a fall arrest, EM1 holding brake",
+          "[fault][campaign][hw][vp]") {
+  FaultExpectation e = device_fault(kFaultEm1Driver, 1.5 * kT);
+  e.max_height_lost = 0.40;
+  DeviceCase dc{{"15b ESCON fault during fall arrest, EM1 holding brake",
+                 "ESCON drops ready at fall detection; EM1 holding brake fitted "
+                 "(prototype_nc_brakes)",
+                 e},
+                {},
+                [](VirtualPrototype&, const Setup&, const Ran& r) {
+                  print_series("15b", r, 0.5);
+                  REQUIRE_FALSE(r.log.rows.empty());
+                  // Held at the end by both brakes: EM1 stopped, nothing pays out.
+                  CHECK(r.log.rows.back().w1 == 0.0);
+                  CHECK(std::abs(r.log.rows.back().v0) < 1e-6);
+                }};
+  dc.r.at = 5.0;
+  dc.r.after = 4.0;
+  dc.r.fault = InjectedFault::kEsconNotReady;
+  dc.r.opt.on_mode = static_cast<int>(Mode::kFallArrest);
+  dc.r.nc_brakes = true;
+  check_case(dc);
+}
+
 // ---- case 16: ESCON set value stuck at 0 % / 100 % ------------------------------------------
 
 TEST_CASE("fault campaign devices: 16 ESCON set value stuck at 0 % or 100 % duty",
@@ -545,6 +612,115 @@ TEST_CASE("fault campaign devices: 20 total power loss with a normally-closed br
   CHECK(r.out.peak_decel < 0.1 * servo.out.peak_decel);  // no impact: a slow descent
   std::printf("20b: end: strap %.4f m/s, EM1 %.1f rad/s; servo-brake case peak decel %.1f\n",
               last.v0, last.w1, servo.out.peak_decel);
+}
+
+// Both brakes normally closed (robots/prototype_nc_brakes.json): the spring-applied EM2 brake
+// and EM1's holding brake, which engages 20 ms after the ESCON loses power. The case passes:
+// the patient is held where he was, losing only what the strap gives back.
+TEST_CASE("fault campaign devices: 20 total power loss with both brakes normally closed passes",
+          "[fault][campaign][hw][vp]") {
+  const FaultCase c{"20c total power loss, both brakes normally closed",
+                    "all supplies lost while lifting 272 kg (spring-applied EM2 brake and EM1 "
+                    "holding brake: prototype_nc_brakes)",
+                    power_loss_expectation()};
+  DeviceRun d = power_loss_run(false);
+  d.nc_brakes = true;
+  const Ran r = run(d, nullptr, c.name);
+  print_series("20c", r, 0.25);
+  std::printf("%s\n", dualmotor::test::describe(c, r.out).c_str());
+  const std::string err = dualmotor::test::check(c, r.out);
+  dualmotor::test::emit_row(c, r.out, err.empty());
+  INFO(err);
+  CHECK(err.empty());
+  // Height lost = what the strap gives back: from the injection to the end the drum (x0) is
+  // held (both brakes), and the patient sinks only by the change of the strap's stretch.
+  REQUIRE_FALSE(r.log.rows.empty());
+  double x_inj = 0, y_inj = 0, y_low = 1e9;
+  bool seen = false;
+  for (const TrialRow& row : r.log.rows) {
+    if (!seen && row.t >= r.t_inject - 1e-9) {
+      seen = true;
+      x_inj = row.x0;
+      y_inj = row.patient_y;
+    }
+    if (seen) y_low = std::min(y_low, row.patient_y);
+  }
+  REQUIRE(seen);
+  const TrialRow& last = r.log.rows.back();
+  const double k = nc_brakes_robot().sim.plant.strap.stiffness;
+  const double stretch_static = 272.0 * 9.80665 / k;  // the hanging patient's stretch
+  std::printf(
+      "20c: drum x0 %+.4f m, patient %+.4f m (lowest %+.4f m) from the injection; static "
+      "strap stretch %.4f m; end: w1 %.3g rad/s, v0 %.3g m/s\n",
+      last.x0 - x_inj, last.patient_y - y_inj, y_low - y_inj, stretch_static, last.w1, last.v0);
+  CHECK(last.w1 == 0.0);
+  CHECK(std::abs(last.v0) < 1e-6);
+  CHECK(std::abs(last.x0 - x_inj) < 0.005);
+  CHECK(y_inj - y_low < 0.5 * stretch_static);
+}
+
+// ---- case 24: one motor silently loses torque -------------------------------------------------
+
+namespace {
+
+// 100 kg lifted in Transfer; at 4 s the ESCON's bridge goes off without a signal (ready stays
+// high): the controller sees it only as EM1 not following its command (em1_tracking).
+DeviceRun silent_em1_run(bool nc_brakes) {
+  DeviceRun d;
+  d.scenario = "transfer_lift";
+  d.at = 4.0;
+  d.after = 4.0;
+  d.fault = InjectedFault::kEsconSilentOff;
+  d.nc_brakes = nc_brakes;
+  return d;
+}
+
+FaultExpectation silent_em1_expectation() {
+  FaultExpectation e;
+  e.end_mode = Mode::kFault;
+  e.cause = FaultCause::kEm1Tracking;
+  e.max_time_to_safe = LiftConfig<double>::prototype().safety.em1_tracking_time + 0.1;
+  e.safe_held_to_end = true;
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("fault campaign devices: 24 EM1 silently off, virtual prototype",
+          "[fault][campaign][hw][vp]") {
+  FaultExpectation e = silent_em1_expectation();
+  e.max_height_lost = 0.02;
+  e.hazard = "EM1 holds nothing once off: the HF line back-drives";
+  const FaultCase c{"24b EM1 loses torque, virtual prototype",
+                    "ESCON bridge silently off (ready still high) while lifting 100 kg", e};
+  const Ran r = run(silent_em1_run(false), nullptr, c.name);
+  print_series("24b", r, 0.5);
+  std::printf("%s\n", dualmotor::test::describe(c, r.out).c_str());
+  const std::string err = dualmotor::test::check(c, r.out);
+  dualmotor::test::emit_row(c, r.out, err.empty());
+  INFO(err);
+  // Detected and safe, but the patient is lowered through EM1 (the hazard, asserted as such).
+  CHECK(r.out.reached_safe);
+  CHECK(r.out.time_to_safe <= e.max_time_to_safe);
+  CHECK(r.out.fault.cause == FaultCause::kEm1Tracking);
+  CHECK(err.find("height lost") != std::string::npos);
+}
+
+TEST_CASE("fault campaign devices: 24 EM1 silently off, EM1 holding brake",
+          "[fault][campaign][hw][vp]") {
+  FaultExpectation e = silent_em1_expectation();
+  e.max_height_lost = 0.02;
+  DeviceCase dc{{"24c EM1 loses torque, EM1 holding brake",
+                 "ESCON bridge silently off while lifting 100 kg; EM1 holding brake fitted "
+                 "(prototype_nc_brakes)",
+                 e},
+                silent_em1_run(true),
+                [](VirtualPrototype&, const Setup&, const Ran& r) {
+                  print_series("24c", r, 0.5);
+                  REQUIRE_FALSE(r.log.rows.empty());
+                  CHECK(r.log.rows.back().w1 == 0.0);
+                }};
+  check_case(dc);
 }
 
 // ---- case 21: loop overrun ------------------------------------------------------------------

@@ -112,16 +112,16 @@ TEST_CASE("every field of every field list is written and read back", "[robot]")
   perturb(r.lift, k, lift_leaves);
   perturb(r.sim, k, sim_leaves);
   CHECK(lift_leaves == 147);  // update when a field list grows
-  CHECK(sim_leaves == 105);
+  CHECK(sim_leaves == 109);
   const std::string text = robot_to_json(r);
   // Every leaf appears in the file once: count the "key": value pairs that are not objects.
   std::size_t pairs = 0;
   for (std::size_t p = text.find("\": "); p != std::string::npos; p = text.find("\": ", p + 1)) {
     if (text[p + 3] != '{' && text[p + 3] != '[') ++pairs;
   }
-  // + schema and name; - sim.plant.actuator.brake.normally_closed (flipped to true in both
-  // actuators, so equal to the controller's and not written).
-  CHECK(pairs == static_cast<std::size_t>(lift_leaves + sim_leaves) + 2 - 1);
+  // + schema, name and checksum; - sim.plant.actuator.brake.normally_closed (flipped to true in
+  // both actuators, so equal to the controller's and not written).
+  CHECK(pairs == static_cast<std::size_t>(lift_leaves + sim_leaves) + 3 - 1);
   const RobotLoad l = parse_robot(text, "perturbed", false);
   INFO(l.error);
   REQUIRE(l.ok);

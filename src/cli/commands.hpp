@@ -24,4 +24,8 @@ Runner add_virtual_prototype(CLI::App& app, const sim::Robot& robot);
 /// campaign samples around.
 Runner add_campaign(CLI::App& app, const sim::Robot& robot);
 
+/// `dualmotor robot --check FILE... | --stamp FILE...`: verifies robot files' checksums, or
+/// re-stamps them in place (src/cli/robot.cpp; docs/robots.md).
+Runner add_robot(CLI::App& app);
+
 }  // namespace dualmotor::cli

@@ -13,7 +13,8 @@ ROBOT = '{"schema": "dualmotor.robot/1", "name": "r", "lift": {"actuator": {%s}}
 
 def test_reference_texts_load():
     dm.Scenario.from_json(SCENARIO)  # no exception
-    assert dm.Robot.from_json(ROBOT % "").name == "r"
+    with pytest.warns(UserWarning, match="checksum is missing"):
+        assert dm.Robot.from_json(ROBOT % "", allow_unstamped=True).name == "r"
 
 
 @pytest.mark.parametrize("number", ["1e400", "-1e400", "1e309"])

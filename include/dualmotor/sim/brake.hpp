@@ -92,6 +92,42 @@ struct BrakeServoConfig {
   }
 };
 
+/// EM1's spring-applied holding brake (optional; the prototype has none): a motor holding brake
+/// wired to the EM1 driver's brake output, released only while that driver is powered and
+/// enabled. From the moment the driver goes off (power loss, disable, not ready, its bridge off)
+/// it takes `engage_time` to engage (the armature's release), then acts on EM1's shaft as a
+/// friction brake: it holds (w1 = 0) while the torque needed is within `holding_torque`, and
+/// slips at `kinetic_ratio * holding_torque` against the motion otherwise (plant.hpp). It is
+/// released again the moment the driver is back on. Its rotor inertia is neglected.
+/// @ingroup sim
+struct HoldingBrakeConfig {
+  bool enabled = false;         ///< fitted (false: the HF line is free with EM1's driver off)
+  double holding_torque = 0.4;  ///< static (holding) torque at EM1's shaft [N m]
+  double kinetic_ratio = 0.8;   ///< slipping / holding torque [-]
+  double engage_time = 0.02;    ///< driver off -> brake engaged [s]
+
+  /// Appends every invalid field (checked whether fitted or not).
+  void validate(Validation& v, const char* section) const noexcept {
+    v.range(section, "holding_torque", holding_torque, 0.0, 20.0, true, false,
+            "a holding brake on EM1's shaft: > 0, at most 20 N m");
+    v.range(section, "kinetic_ratio", kinetic_ratio, 0.0, 1.0, true, false,
+            "slipping torque / holding torque, in (0, 1]");
+    v.range(section, "engage_time", engage_time, 0.0, 1.0);
+  }
+
+  /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
+  /// (bindings, robot files, docs/parameters.md). Never called in a control step.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("enabled", &HoldingBrakeConfig::enabled, "-",
+      "fitted (false: the HF line is free with EM1's driver off)");
+    v("holding_torque", &HoldingBrakeConfig::holding_torque, "N m",
+      "static (holding) torque at EM1's shaft");
+    v("kinetic_ratio", &HoldingBrakeConfig::kinetic_ratio, "-", "slipping / holding torque");
+    v("engage_time", &HoldingBrakeConfig::engage_time, "s", "driver off -> brake engaged");
+  }
+};
+
 /// Servo state: delayed command, rate-limited motion, the resulting brake capacity.
 /// @ingroup sim
 class BrakeServo {

@@ -49,6 +49,7 @@ struct PlantConfig {
   LineFrictionConfig friction2{};            ///< EM2 line friction, at EM2's shaft
   StrapConfig strap{};                       ///< strap spring-damper
   BrakeServoConfig brake{};                  ///< servo, caliper and torque map
+  HoldingBrakeConfig em1_brake{};            ///< EM1's spring-applied holding brake (optional)
   Em1DriverConfig em1_driver{};              ///< ESCON-class velocity/torque driver
   TorqueLoopConfig em2_driver{1885.0, 1.0};  ///< ODrive-class current loop (300 Hz)
   PatientConfig patient{};                   ///< the body on the strap
@@ -63,6 +64,7 @@ struct PlantConfig {
     friction2.validate(v, "plant.friction2");
     strap.validate(v, "plant.strap");
     brake.validate(v, "plant.brake");
+    em1_brake.validate(v, "plant.em1_brake");
     em1_driver.validate(v, "plant.em1_driver");
     em2_driver.validate(v, "plant.em2_driver");
     patient.validate(v, "plant.patient");
@@ -84,6 +86,8 @@ struct PlantConfig {
     v("friction2", &PlantConfig::friction2, "-", "EM2 line friction, at EM2's shaft");
     v("strap", &PlantConfig::strap, "-", "strap spring-damper");
     v("brake", &PlantConfig::brake, "-", "servo, caliper and torque map");
+    v("em1_brake", &PlantConfig::em1_brake, "-",
+      "EM1's spring-applied holding brake (optional; released while EM1's driver is on)");
     v("em1_driver", &PlantConfig::em1_driver, "-", "ESCON-class velocity/torque driver");
     v("em2_driver", &PlantConfig::em2_driver, "-", "ODrive-class current loop (300 Hz)");
     v("patient", &PlantConfig::patient, "-", "the body on the strap");
@@ -120,7 +124,10 @@ struct PlantPower {
 /// brake; brake impulse from the implicit (Moreau) law: stick when the torque that brings w2 to
 /// 0 within the step is within the capacity (static when stuck, kinetic when slipping),
 /// otherwise slip at the kinetic torque opposing the motion; then positions with the new
-/// velocities. Deterministic, allocation-free.
+/// velocities. With EM1's holding brake engaged (PlantConfig::em1_brake) the same law holds on
+/// w1 and w2 jointly: the impulses (l1, l2) with `w = wfree + dt Minv l` such that each brake
+/// either holds (w_i = 0, |l_i| within its capacity) or slips (l_i = -sign(w_i) kinetic), found
+/// by trying stick/slip for each (at most 8 small 2x2 cases). Deterministic, allocation-free.
 /// @ingroup sim
 class Plant {
  public:
@@ -171,6 +178,10 @@ class Plant {
     tension_ = strap_tension();
     input_work_ = brake_work_ = brake_energy_ = 0.0;
     last_brake_work_ = last_brake_energy_ = 0.0;
+    em1_off_time_ = 0.0;
+    stuck1_ = false;
+    lambda1_ = 0.0;
+    em1_brake_work_ = 0.0;
     nonfinite_ = 0;
   }
 
@@ -224,25 +235,42 @@ class Plant {
     Vec2 Q(tau1 - tf1 - alpha_ * tension_, tau2 - tf2 - beta_ * tension_);
     Q -= Dm_ * w_;
     const Vec2 wfree = w_ + dt * (Minv_ * Q);
-    // Brake: implicit stick/slip law on w2.
+    // EM1's holding brake: engaged once its driver has been off for engage_time.
+    const HoldingBrakeConfig& hb = cfg_.em1_brake;
+    em1_off_time_ = (hb.enabled && !power_.em1) ? em1_off_time_ + dt : 0.0;
+    const bool em1_held = hb.enabled && !power_.em1 && em1_off_time_ >= hb.engage_time - 0.5 * dt;
     const double k = Minv_(1, 1);
-    const double lam_stick = -wfree(1) / (dt * k);
     const bool was_stuck = stuck_;
-    const double cap = stuck_ ? cap_s : cap_k;
-    if (std::abs(lam_stick) <= cap) {
-      lambda_ = lam_stick;
-      stuck_ = true;
+    if (!em1_held) {
+      // Brake: implicit stick/slip law on w2.
+      const double lam_stick = -wfree(1) / (dt * k);
+      const double cap = stuck_ ? cap_s : cap_k;
+      if (std::abs(lam_stick) <= cap) {
+        lambda_ = lam_stick;
+        stuck_ = true;
+      } else {
+        lambda_ = wfree(1) > 0.0 ? -cap_k : cap_k;
+        stuck_ = false;
+      }
+      w_ = wfree + (dt * lambda_) * Minv_.col(1);
+      if (stuck_) w_(1) = 0.0;
+      lambda1_ = 0.0;
+      stuck1_ = false;
     } else {
-      lambda_ = wfree(1) > 0.0 ? -cap_k : cap_k;
-      stuck_ = false;
+      const double c1s = hb.holding_torque, c1k = hb.kinetic_ratio * hb.holding_torque;
+      both_brakes(wfree, dt, stuck1_ ? c1s : c1k, c1k, stuck_ ? cap_s : cap_k, cap_k);
     }
     if (stuck_ != was_stuck) ++switches_;
-    w_ = wfree + (dt * lambda_) * Minv_.col(1);
-    if (stuck_) w_(1) = 0.0;
-    // Bookkeeping: work of the motors and of the brake over this step.
+    // Bookkeeping: work of the motors and of the brakes over this step.
     input_work_ += dt * (tau1 * w_(0) + tau2 * w_(1));
     last_brake_work_ = dt * lambda_ * w_(1);
+    // Kinetic energy change of the impulses: dt l.wfree + dt^2/2 l' Minv l (<= 0).
     last_brake_energy_ = dt * lambda_ * wfree(1) + 0.5 * dt * dt * lambda_ * lambda_ * k;
+    if (em1_held) {
+      const Vec2 l(lambda1_, lambda_);
+      last_brake_energy_ = dt * l.dot(wfree) + 0.5 * dt * dt * l.dot(Minv_ * l);
+      em1_brake_work_ += dt * lambda1_ * w_(0);
+    }
     brake_work_ += last_brake_work_;
     brake_energy_ += last_brake_energy_;
     tau1_ = tau1;
@@ -324,6 +352,13 @@ class Plant {
   /// Last step's kinetic energy change due to the brake impulse [J].
   double last_brake_energy_change() const noexcept { return last_brake_energy_; }
 
+  /// True while EM1's holding brake is engaged and holds (w1 == 0 exactly).
+  bool em1_brake_stuck() const noexcept { return stuck1_; }
+  /// Signed torque of EM1's holding brake on EM1's shaft last step [N m] (0 when released).
+  double em1_brake_torque() const noexcept { return lambda1_; }
+  /// Work of EM1's holding brake since reset, `sum dt l1 w1` (<= 0 every step) [J].
+  double em1_brake_work() const noexcept { return em1_brake_work_; }
+
   /// Sets the motor state directly (tests); w2 = 0 makes the brake stuck. @rt_safe
   void set_motor_state(double theta1, double theta2, double w1, double w2) noexcept {
     theta_ << theta1, theta2;
@@ -332,6 +367,52 @@ class Plant {
   }
 
  private:
+  // The implicit law for both brakes: the impulses (l1, l2) [N m] with w = wfree + dt Minv l,
+  // each brake holding (w_i = 0, |l_i| <= its stick capacity s_i) or slipping (l_i =
+  // -sign(w_i) k_i). Holding is tried first (both, then EM2 alone, then EM1 alone), then both
+  // slipping; with s_i = k_i this is the unique minimiser of a strictly convex function (M is
+  // positive definite), so a consistent case exists. Sets w_, lambda1_, lambda_, stuck1_, stuck_.
+  void both_brakes(const Vec2& wfree, double dt, double s1, double k1, double s2,
+                   double k2) noexcept {
+    const Mat2& A = Minv_;
+    auto sgn = [](double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); };
+    auto accept = [&](double l1, double l2, bool h1, bool h2) {
+      lambda1_ = l1;
+      lambda_ = l2;
+      stuck1_ = h1;
+      stuck_ = h2;
+      w_ = wfree + dt * (A * Vec2(l1, l2));
+      if (h1) w_(0) = 0.0;
+      if (h2) w_(1) = 0.0;
+    };
+    // Both hold: dt A l = -wfree.
+    const Vec2 lb = -(M_ * wfree) / dt;
+    if (std::abs(lb(0)) <= s1 && std::abs(lb(1)) <= s2) return accept(lb(0), lb(1), true, true);
+    // One holds (index h), the other (o) slips with sign sg: l_o = -sg k_o, l_h from w_h = 0.
+    for (int h = 1; h >= 0; --h) {
+      const int o = 1 - h;
+      const double sh = h == 0 ? s1 : s2, ko = h == 0 ? k2 : k1;
+      for (double sg : {1.0, -1.0}) {
+        const double lo = -sg * ko;
+        const double lh = -(wfree(h) + dt * A(h, o) * lo) / (dt * A(h, h));
+        const double wo = wfree(o) + dt * (A(o, h) * lh + A(o, o) * lo);
+        if (std::abs(lh) <= sh && sgn(wo) == sg) {
+          return h == 0 ? accept(lh, lo, true, false) : accept(lo, lh, false, true);
+        }
+      }
+    }
+    // Both slip.
+    for (double g1 : {1.0, -1.0}) {
+      for (double g2 : {1.0, -1.0}) {
+        const Vec2 l(-g1 * k1, -g2 * k2);
+        const Vec2 w = wfree + dt * (A * l);
+        if (sgn(w(0)) == g1 && sgn(w(1)) == g2) return accept(l(0), l(1), false, false);
+      }
+    }
+    // Not reached for consistent capacities (s_i >= k_i >= 0); hold both as the safe fallback.
+    accept(lb(0), lb(1), true, true);
+  }
+
   PlantConfig cfg_;
   Patient patient_;
   LineFriction f1_, f2_;
@@ -353,6 +434,10 @@ class Plant {
   double input_work_ = 0.0, brake_work_ = 0.0, brake_energy_ = 0.0;
   double last_brake_work_ = 0.0, last_brake_energy_ = 0.0;
   std::int64_t nonfinite_ = 0;
+  double em1_off_time_ = 0.0;    // time EM1's driver has been off (with a holding brake) [s]
+  bool stuck1_ = false;          // EM1's holding brake holds (w1 == 0)
+  double lambda1_ = 0.0;         // EM1's holding brake torque last step [N m]
+  double em1_brake_work_ = 0.0;  // its work since reset [J]
 };
 
 }  // namespace dualmotor::sim

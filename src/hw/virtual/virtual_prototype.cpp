@@ -213,7 +213,7 @@ void SimDevices::apply_outputs() noexcept {
   bool ready = false;
   escon_ready_.get(ready);
   ready = ready == host_.escon.ready_active_high;
-  const bool em1_on = enabled && ready && escon_pwm_.is_open() && !power_off_;
+  const bool em1_on = enabled && ready && escon_pwm_.is_open() && !power_off_ && !escon_silent_off_;
   const float line = line_duty();
   const float duty = quantize_duty_ ? std::round(line * 1000.0f) / 1000.0f : line;
   c.em1_mode = Em1Mode::kVelocity;
@@ -597,6 +597,9 @@ void VirtualPrototype::apply(Slot& s, double t) {
       break;
     case InjectedFault::kAxisErrorBits:
       e.inject_axis_error(0, s.opt.axis_error);
+      break;
+    case InjectedFault::kEsconSilentOff:
+      m.dev.set_escon_silent_off(true);
       break;
     case InjectedFault::kGarbage:
     case InjectedFault::kNone:

@@ -77,6 +77,10 @@ class SimDevices {
   /// supply: 1; < 0 releases it). The ESCON then reads that duty; beyond 10..90 % it is taken
   /// as the nearest end of the range (worst case, unverified: full speed at 100 %).
   void set_escon_duty_stuck(float duty) noexcept { duty_stuck_ = duty; }
+  /// The ESCON's bridge silently off (true): no torque, the ready output still says ready
+  /// (case 24: one motor loses torque without a fault signal). A holding brake on EM1
+  /// (sim.plant.em1_brake) is wired to the drive's brake output, so it engages.
+  void set_escon_silent_off(bool off) noexcept { escon_silent_off_ = off; }
   /// E-stop pressed (true) or released.
   void set_estop(bool pressed) noexcept;
   /// Servo supply brown-out on (true) or over: while on, the servo is limp; the brown-out also
@@ -157,6 +161,7 @@ class SimDevices {
   float duty_stuck_ = -1.0f;
   bool brownout_ = false;
   bool power_off_ = false;
+  bool escon_silent_off_ = false;
   std::uint64_t host_written_ = 0;
   std::uint64_t host_read_ = 0;
   std::uint64_t device_written_ = 0;
@@ -300,6 +305,7 @@ enum class InjectedFault : std::uint8_t {
   kServoBrownout,   ///< servo supply brown-out for InjectOptions::duration
   kPowerLoss,       ///< total power loss (all devices)
   kAxisErrorBits,   ///< ODrive axis error InjectOptions::axis_error mid-motion
+  kEsconSilentOff,  ///< the ESCON's bridge silently off (ready still high: case 24)
 };
 
 /// Parameters of an injection.

@@ -334,25 +334,64 @@ TEST_CASE("02 load cell stale: safe state in Assistance and in Transfer", "[faul
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("03 load cell saturated: no upward motion (safe hold)", "[fault]") {
+TEST_CASE("03 load cell saturated: no upward motion, slow lowering only", "[fault]") {
   Setup s = setup("transfer_lift");
   const double full = s.sim.load_cell.range;
+  REQUIRE(s.lift.load_cell_full_scale == full);  // the controller knows the cell's scale
   FaultCase c{"03 load cell saturated",
-              "load cell pinned at its full scale (+5000 N) from t = 4.0 s while lifting",
+              "load cell pinned at its full scale (+5000 N) from t = 4.0 s while lifting; the "
+              "schedule lowers from 11 s",
               {}};
-  c.expect.cause = FaultCause::kForceHigh;
-  c.expect.value = within(full - 1e-3, full + 1e-3);
+  c.expect.end_mode = Mode::kTransfer;
+  c.expect.cause = FaultCause::kNone;
+  // Upward motion stops at once: the hold (the safe command) within two periods.
   c.expect.max_time_to_safe = 2 * period_of(s) + 1e-6;
   c.expect.max_rise = s.lift.transfer_speed * 0.1;  // the lift's own stop, no further rise
-  c.expect.max_height_lost = 0.005;
-  c.expect.safe_held_to_end = true;
   Rig<double> rig(s.scenario, s.lift, s.sim);
   rig.inject_at(4.0);
   rig.tap().edit = [&](double t, Measurements<double>& m) {
     if (t >= 4.0) m.force = full;
   };
-  rig.run_until(12.0);
-  conclude(c, rig.outcome());
+  bool flagged = true, lowered = false;
+  double v_low = 0.0;
+  rig.observe = [&](double t, const Command<double>&) {
+    const auto& st = rig.controller().status();
+    if (t >= 4.01) flagged = flagged && (st.saturation & dualmotor::kSatLoadCellSaturated) != 0;
+    if (t >= 12.0 && t < 14.0) {
+      v_low = std::min(v_low, double(st.v0));
+      lowered = true;
+    }
+  };
+  rig.run_until(14.0);
+  CHECK(flagged);  // reported every period while saturated
+  REQUIRE(lowered);
+  // Lowering at saturated_speed_fraction x transfer_speed (the slow speed), not faster.
+  const double v_slow = s.lift.saturated_speed_fraction * s.lift.transfer_speed;
+  CHECK(v_low == Approx(-v_slow).margin(0.1 * v_slow));
+  CHECK(rig.controller().status().v0 == Approx(-v_slow).margin(0.1 * v_slow));
+  FaultOutcome o = rig.outcome();
+  o.note = "upward refused (load_cell_saturated), lowered at " +
+           dualmotor::test::detail::fixed(-v_low * 1000, 1, " mm/s");
+  conclude(c, o);
+
+  // In Assistance force control is impossible: the safe state (force_high, value the reading).
+  Setup a = setup("sit_to_stand");
+  FaultCase d{"03 load cell saturated (assistance)",
+              "load cell pinned at its full scale from t = 3.0 s, mid sit-to-stand",
+              {}};
+  d.expect.cause = FaultCause::kForceHigh;
+  d.expect.value = within(full - 1e-3, full + 1e-3);
+  d.expect.max_time_to_safe = 2 * period_of(a) + 1e-6;
+  d.expect.max_height_lost = 0.02;
+  d.expect.safe_held_to_end = true;
+  Rig<double> r2(a.scenario, a.lift, a.sim);
+  r2.inject_at(3.0);
+  r2.tap().edit = [&](double t, Measurements<double>& m) {
+    if (t >= 3.0) m.force = full;
+  };
+  r2.run_until(5.0);
+  CHECK(r2.visited(Mode::kAssistance));
+  conclude(d, r2.outcome());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -378,7 +417,8 @@ TEST_CASE("04 strap slack in Assistance: stop and brake, no upward wind-up", "[f
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("05 overload 1.25x and 1.5x the rating: no lift, static hold", "[fault]") {
+TEST_CASE("05 overload 1.25x and 1.5x the rating: upward refused, static hold, lowering",
+          "[fault]") {
   for (const double factor : {1.25, 1.5}) {
     Setup s = setup("transfer_lift");
     const double rating = s.lift.fsm.mass_max;  // the transfer requirement, 272 kg
@@ -386,44 +426,47 @@ TEST_CASE("05 overload 1.25x and 1.5x the rating: no lift, static hold", "[fault
     REQUIRE(sim::make_sim_config(s.scenario, sim::prototype_sim_config(), s.sim));
     const std::string name = factor < 1.3 ? "05 overload 1.25x" : "05 overload 1.5x";
     const std::string what = "patient of " + std::to_string(int(factor * rating)) +
-                             " kg on the bed, operator lifts at 0.04 m/s";
+                             " kg on the bed, operator lifts at 0.04 m/s; lowers from 11 s";
     FaultCase c{name.c_str(), what.c_str(), {}};
-    // EM1 slows under the overload before the strap reaches overload_factor x the rating: the
-    // tracking check holds the lift (static hold), the reset lets the operator lower.
+    // The overload refusal (kSatOverload) stops the upward motion once the strap carries more
+    // than overload_factor x the rated load: no fault latches, the lift holds still, lowering
+    // follows without a reset.
     c.expect.end_mode = Mode::kTransfer;
     c.expect.cause = FaultCause::kNone;
-    c.expect.max_height_lost = 0.005;
     Rig<double> rig(s.scenario, s.lift, s.sim);
     rig.inject_at(0.5);  // the operator's lift command
-    double max_patient_rise = 0.0, y_hold = 0.0;
-    bool refused = false;
+    double max_patient_rise = 0.0, f_peak = 0.0, t_refused = -1.0, v_hold = 0.0;
+    bool faulted = false;
     // The patient rests on the bed, compressed into it by its weight: leaving the bed is rising
     // above the contact height.
     const double y0 = s.sim.plant.patient.contact_height;
-    rig.observe = [&](double, const Command<double>&) {
+    rig.observe = [&](double t, const Command<double>&) {
+      const auto& st = rig.controller().status();
       max_patient_rise = std::max(max_patient_rise, rig.actuator().plant().patient().y() - y0);
-      refused = refused || (rig.controller().status().saturation & dualmotor::kSatOverload) != 0;
+      f_peak = std::max(f_peak, double(st.force_measured));
+      if (t_refused < 0 && (st.saturation & dualmotor::kSatOverload) != 0) t_refused = t;
+      faulted = faulted || st.mode == Mode::kFault || st.fault.cause != FaultCause::kNone;
+      if (t > 7.0 && t < 8.5) v_hold = std::max(v_hold, std::abs(double(st.v0)));
     };
     rig.run_until(10.0);
-    y_hold = rig.actuator().plant().patient().y();
-    const dualmotor::SafetyFault held = rig.controller().status().fault;
-    const bool was_fault = rig.controller().status().mode == Mode::kFault;
-    const double t_safe = rig.trace.outcome(rig.controller().status()).time_to_safe;
-    rig.at(10.5, Request::kReset);
-    CHECK((refused || held.cause == FaultCause::kEm1Tracking));
+    CHECK(t_refused > 0);  // the refusal, not a fault, stopped the lift
+    CHECK(!faulted);
+    CHECK(v_hold < 0.002);            // static hold while Up is still asked for
     CHECK(max_patient_rise < 0.005);  // the patient never left the bed (5 mm above it at most)
+    // The strap never carried more than the threshold plus one load-cell period of winding.
+    const double threshold = s.lift.overload_factor * rating * s.lift.actuator.g;
+    CHECK(f_peak < threshold + 0.02 * threshold);
     // Lowering stays allowed (the schedule lowers from t = 11 s): the strap pays out.
     rig.run_until(14.0);
-    const double x_end = rig.actuator().plant().x0();
+    CHECK(!faulted);
     CHECK(rig.controller().status().mode == Mode::kTransfer);
-    CHECK(std::isfinite(x_end));
     CHECK(rig.controller().status().v0 < -0.5 * s.lift.transfer_speed);
-    (void)y_hold;
     FaultOutcome o = rig.outcome();
-    o.note = std::string(was_fault ? "held by " : "upward refused, ") +
-             (was_fault ? dualmotor::to_string(held.cause) : "overload") + " after " +
-             dualmotor::test::detail::fixed(t_safe, 2, " s") + ", patient above the bed " +
-             dualmotor::test::detail::fixed(max_patient_rise * 1000, 1, " mm") + "; reset, lowered";
+    o.note = "upward refused (overload) " +
+             dualmotor::test::detail::fixed(t_refused - 0.5, 2, " s") + " after Up at " +
+             dualmotor::test::detail::fixed(f_peak, 0, " N") +
+             " peak strap load, patient above the bed " +
+             dualmotor::test::detail::fixed(max_patient_rise * 1000, 1, " mm") + "; lowered";
     conclude(c, o);
   }
 }
@@ -502,17 +545,48 @@ TEST_CASE("07 encoder disagreement: position vs the driver's speed -> safe state
 
 // ---------------------------------------------------------------------------------------------
 TEST_CASE("09 real fall: arrested within the budget", "[fault]") {
+  // The configuration issue 14 certified for the budget: the planner law with the predictive
+  // detector. SPEC §8: 0.40 m from the detection at <= 1 m/s^2 (2 tolerable).
   Setup s = setup("fall");
+  s.lift.arrest.method = dualmotor::ArrestLaw::kPlanner;
+  s.lift.detector_kind = dualmotor::FallDetectorKind::kPredictive;
+  REQUIRE(s.lift.validate().ok());
   FaultCase c{"09 real fall",
-              "legs give way at t = 6.17 s in Assistance (70 kg, 1 m/s^2 law); figures from "
-              "the detection",
+              "legs give way at t = 6.17 s in Assistance (70 kg; planner law, predictive "
+              "detector); figures from the detection",
               {}};
   c.expect.end_mode = Mode::kTransfer;  // arrest, recovery, back to Transfer
   c.expect.cause = FaultCause::kNone;
-  // SPEC §8 asks 0.40 m at <= 1 m/s^2 (2 tolerable) from the detection. The prototype's law
-  // (issue 14's) achieves 0.405 m and a 2.8 m/s^2 peak (20 ms mean of the body): these bounds
-  // are that achievement with 5 % / 10 % margin, a regression guard, not the requirement
-  // (docs/reliability.md states the miss).
+  c.expect.max_height_lost = 0.40;  // the requirement itself, not a regression guard
+  // The achieved 3.14 m/s^2 (20 ms mean of the body) + 10 %: a regression guard; SPEC §8's
+  // 2 m/s^2 "tolerable" is exceeded for a 20 ms moment (docs/reliability.md).
+  c.expect.max_peak_decel = 3.45;
+  Rig<double> rig(s.scenario, s.lift, s.sim);
+  rig.inject_on_arrest();
+  rig.run_until(s.scenario.sim.duration + 8.0);
+  CHECK(rig.visited(Mode::kFallArrest));
+  CHECK(rig.visited(Mode::kFallRecovery));
+  CHECK((rig.controller().status().saturation & dualmotor::kSatBrakeIneffective) == 0);
+  FaultOutcome o = rig.outcome();
+  o.note =
+      "detected " +
+      dualmotor::test::detail::fixed(rig.controller().status().detection_height_lost, 3, " m") +
+      " below the onset";
+  conclude(c, o);
+}
+
+TEST_CASE("09 real fall, the paper's law (documented figure, not the budget)", "[fault]") {
+  Setup s = setup("fall");
+  FaultCase c{"09p real fall, paper law",
+              "the same fall with the default paper law (1 m/s^2) and speed detector: the "
+              "paper law's figure",
+              {}};
+  c.expect.end_mode = Mode::kTransfer;
+  c.expect.cause = FaultCause::kNone;
+  // The paper's law achieves 0.405 m and a 2.8 m/s^2 peak (20 ms mean of the body): these
+  // bounds are that achievement with 5 % / 10 % margin, a regression guard; the budget is met
+  // by the planner law (case 09 above), docs/reliability.md states the paper law's miss.
+  c.expect.hazard = "paper law: 0.405 m, just over the 0.40 m budget (the planner law keeps it)";
   c.expect.max_height_lost = 0.425;
   c.expect.max_peak_decel = 3.1;
   Rig<double> rig(s.scenario, s.lift, s.sim);
@@ -520,12 +594,7 @@ TEST_CASE("09 real fall: arrested within the budget", "[fault]") {
   rig.run_until(s.scenario.sim.duration + 8.0);
   CHECK(rig.visited(Mode::kFallArrest));
   CHECK(rig.visited(Mode::kFallRecovery));
-  FaultOutcome o = rig.outcome();
-  o.note =
-      "detected " +
-      dualmotor::test::detail::fixed(rig.controller().status().detection_height_lost, 3, " m") +
-      " below the onset";
-  conclude(c, o);
+  conclude(c, rig.outcome());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -552,17 +621,29 @@ TEST_CASE("10 fast sit-down at 0.5 m/s: no false fall", "[fault]") {
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("17 brake servo stuck during a fall: EM2 and EM1 alone", "[fault]") {
+TEST_CASE("17 brake servo stuck during a fall: escalation, EM2 and EM1 alone", "[fault]") {
   Setup s = setup("fall");
   FaultCase c{"17 brake servo stuck",
               "brake servo loses drive silently 0.1 s before the fall (stays open)",
               {}};
-  c.expect.end_mode = Mode::kFallRecovery;  // arrested by EM2 and EM1, recovering
-  c.expect.hazard = "no brake: EM2 and EM1 alone, 0.52 m > 0.40 m budget; no escalation yet";
-  c.expect.max_height_lost = 0.545;  // the achieved 0.517 m + 5 % (regression guard)
+  // The arrest's brake check finds the deceleration missing and escalates (EM2 full torque
+  // against the motion, EM1 to rest at its limit, alarm kSatBrakeIneffective); the arrest
+  // never hands over to an HF mode (whose safe command relies on the brake): EM2 holds.
+  c.expect.end_mode = Mode::kFallArrest;
+  c.expect.cause = FaultCause::kNone;
+  c.expect.hazard =
+      "no brake: EM2 and EM1 alone after the escalation, 0.46 m > 0.40 m budget; EM2's peak "
+      "force cannot carry 70 kg";
+  c.expect.max_height_lost = 0.485;  // the achieved 0.461 m + 5 % (0.517 m without escalation)
   Rig<double> rig(s.scenario, s.lift, s.sim);
   const double tf = s.scenario.fall_time();
   rig.inject_on_arrest();
+  double t_alarm = -1.0, t_detect = -1.0;
+  rig.observe = [&](double t, const Command<double>&) {
+    const auto& st = rig.controller().status();
+    if (t_detect < 0 && st.mode == Mode::kFallArrest) t_detect = t;
+    if (t_alarm < 0 && (st.saturation & dualmotor::kSatBrakeIneffective) != 0) t_alarm = t;
+  };
   rig.run_until(tf + 4.0, [&](double t) {
     if (t >= tf - 0.1) {
       sim::PlantPower p;
@@ -570,7 +651,24 @@ TEST_CASE("17 brake servo stuck during a fall: EM2 and EM1 alone", "[fault]") {
       rig.actuator().plant().set_power(p);
     }
   });
+  REQUIRE(t_alarm > 0);
+  // The alarm comes at the predicted engagement plus the check's tolerance: the servo's delay
+  // and its travel to the law's angle, plus brake_check_delay (a bound from the configuration).
+  const auto& cal = s.lift.brake;
+  const double travel = (cal.angle_max - cal.angle_open) / cal.servo.max_speed;
+  CHECK(t_alarm - t_detect <= cal.servo.delay + travel + s.lift.arrest.brake_check_delay + 0.02);
+  const auto& arr = rig.controller().arrest_block().arrest();
+  CHECK(arr.brake_check_value() < arr.brake_check_limit());
+  // Still alarmed at the end, still in FallArrest (never handed over to an HF mode whose safe
+  // command relies on the brake), the brake proof not passed.
+  CHECK((rig.controller().status().saturation & dualmotor::kSatBrakeIneffective) != 0);
+  CHECK(arr.brake_proof() != 3);
   FaultOutcome o = rig.outcome();
+  o.note = "brake_ineffective alarm " +
+           dualmotor::test::detail::fixed(t_alarm - t_detect, 3, " s") +
+           " after the detection (speed drop " +
+           dualmotor::test::detail::fixed(arr.brake_check_value(), 3, " m/s") + ", required " +
+           dualmotor::test::detail::fixed(arr.brake_check_limit(), 3, " m/s") + ")";
   conclude(c, o);
 }
 
@@ -580,26 +678,53 @@ TEST_CASE("18 brake servo slow (200 ms delay): the fall budget", "[fault]") {
   FaultCase c{"18 brake servo slow",
               "brake servo transport delay 200 ms (nominal 20 ms), same fall as case 09",
               {}};
+  // The brake check sees the late deceleration and escalates (EM2 full torque, EM1 to rest):
+  // 0.22 m instead of 0.44 m without the escalation, a harder stop (13 m/s^2 for 20 ms instead
+  // of 6.7). The brake then closes, the proof passes, the arrest goes on to Transfer.
   c.expect.end_mode = Mode::kTransfer;
-  c.expect.hazard = "200 ms servo delay: 0.44 m, the 0.40 m budget fails";
-  c.expect.max_height_lost = 0.465;  // the achieved 0.442 m + 5 % (regression guard)
+  c.expect.cause = FaultCause::kNone;
+  c.expect.max_height_lost = 0.232;  // the achieved 0.220 m + 5 % (regression guard)
+  c.expect.max_peak_decel = 14.4;    // the achieved 13.07 m/s^2 + 10 %
   Rig<double> rig(s.scenario, s.lift, s.sim);
   rig.inject_on_arrest();
+  bool alarm = false;
+  int proof = 0;
+  rig.observe = [&](double, const Command<double>&) {
+    alarm = alarm || (rig.controller().status().saturation & dualmotor::kSatBrakeIneffective);
+    if (rig.controller().status().mode == Mode::kFallArrest)
+      proof = rig.controller().arrest_block().arrest().brake_proof();
+  };
   rig.run_until(s.scenario.sim.duration + 8.0);
-  conclude(c, rig.outcome());
+  CHECK(alarm);
+  CHECK(proof == 3);  // the brake proved to hold before the hand-over
+  CHECK(rig.visited(Mode::kFallRecovery));
+  FaultOutcome o = rig.outcome();
+  o.note = "brake_ineffective alarm, escalated; brake proof passed";
+  conclude(c, o);
 }
 
 // ---------------------------------------------------------------------------------------------
 TEST_CASE("22 bad operator input: clamped or refused with a reason, Stop wins", "[fault]") {
   Setup s = setup("transfer_lift");
+  // A top travel limit the schedule's lift (0.32 m at 0.04 m/s from 0.5 s to 8.5 s) reaches.
+  s.lift.top_travel = 0.15;
+  REQUIRE(s.lift.validate().ok());
   FaultCase c{"22 bad operator input",
               "NaN / negative / huge unloading force, NaN mass, Up then Down, Assistance while "
-              "lifting, jog 5 and NaN, an unknown request code",
+              "lifting, jog 5 and NaN, an unknown request code, Up and jog up at the top limit "
+              "(0.15 m)",
               {}};
   c.expect.end_mode = Mode::kTransfer;
   c.expect.cause = FaultCause::kNone;
   c.expect.never_safe = false;
   Rig<double> rig(s.scenario, s.lift, s.sim);
+  double x_max = -1.0;
+  bool top_flagged = false;
+  rig.observe = [&](double, const Command<double>&) {
+    const auto& st = rig.controller().status();
+    x_max = std::max(x_max, double(st.x0));
+    top_flagged = top_flagged || (st.saturation & dualmotor::kSatTopLimit) != 0;
+  };
   rig.inject_at(1.0);
   rig.at(1.0, Request::kSetUnloadingForce, kNaN);
   rig.at(1.1, Request::kSetUnloadingForce, -10.0);
@@ -612,7 +737,21 @@ TEST_CASE("22 bad operator input: clamped or refused with a reason, Stop wins", 
   CHECK(!rig.controller().state().mass_valid);
   CHECK(rig.controller().status().mode == Mode::kTransfer);
   CHECK(rig.controller().status().refusal.code == dualmotor::RefusalCode::kInvalidRequest);
-  // Up then Down then Stop: Stop wins, the lift stops.
+  // The jog upward stopped at the top limit (within one period's travel), reported.
+  rig.run_until(8.5);
+  CHECK(top_flagged);
+  // EM1's drive stops within 50 ms of the zero command: at most that far beyond the limit.
+  const double overshoot = s.lift.transfer_speed * 0.05;
+  CHECK(x_max <= s.lift.top_travel + overshoot);
+  CHECK(x_max >= s.lift.top_travel);
+  CHECK(rig.controller().status().v0 == Approx(0.0).margin(0.002));
+  // Up at the limit: accepted as a request, but no upward motion (kSatTopLimit).
+  rig.at(8.6, Request::kUp);
+  rig.run_until(8.9);
+  CHECK((rig.controller().status().saturation & dualmotor::kSatTopLimit) != 0);
+  CHECK(rig.controller().status().v0 == Approx(0.0).margin(0.002));
+  CHECK(x_max <= s.lift.top_travel + overshoot);
+  // Up then Down then Stop: Stop wins, the lift stops (lowering from the limit is allowed).
   rig.run_until(9.0);  // the schedule holds from 8.5 s to 11 s (no jog)
   rig.at(9.0, Request::kUp);
   rig.at(9.0, Request::kDown);  // the next period: the later request replaces the first
@@ -729,6 +868,79 @@ TEST_CASE("25 configuration checksum: a corrupted configuration is refused", "[f
   good.run_until(1.0);
   CHECK(good.controller().status().config_valid);
   CHECK(good.controller().status().mode == Mode::kTransfer);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Transfer's refusals, unit level (float and double): the top travel limit and a saturated load
+// cell refuse upward motion with their flag; lowering stays allowed (slow when saturated).
+TEMPLATE_TEST_CASE("transfer: top limit and saturated load cell, unit level", "[fault][transfer]",
+                   float, double) {
+  using S = TestType;
+  LiftConfig<S> cfg = LiftConfig<S>::prototype();
+  const auto model = dualmotor::LiftModel<S>::derive(cfg);
+  typename dualmotor::TransferMode<S>::Config tc;
+  tc.transfer_speed = cfg.transfer_speed;
+  tc.top_travel = cfg.top_travel;
+  tc.load_cell_full_scale = cfg.load_cell_full_scale;
+  tc.saturated_speed_fraction = cfg.saturated_speed_fraction;
+  dualmotor::TransferMode<S> tm(tc, model, cfg.brake);
+  tm.enter(Mode::kTransfer, S(0));
+  const S w_full = cfg.transfer_speed * model.kin.R1 / model.kin.r;  // EM1 at jog 1
+  Measurements<S> m;
+  m.force = S(700);
+  dualmotor::ModeInput<S> in;
+  in.m = &m;
+  in.h = S(0.004);
+  const auto step = [&](S x0, S jog) {
+    in.x0 = x0;
+    in.jog = jog;
+    return tm.step(in);
+  };
+  // Below the limit: up at full speed, no flag.
+  auto o = step(cfg.top_travel - S(0.01), S(1));
+  CHECK(o.command.em1_velocity == Approx(w_full).epsilon(1e-5));
+  CHECK((o.saturation & dualmotor::kSatTopLimit) == 0);
+  // At and above it: refused with the flag; lowering allowed at full speed.
+  for (const S x : {cfg.top_travel, cfg.top_travel + S(0.5)}) {
+    o = step(x, S(1));
+    CHECK(o.command.em1_velocity == S(0));
+    CHECK((o.saturation & dualmotor::kSatTopLimit) != 0);
+    o = step(x, S(-1));
+    CHECK(o.command.em1_velocity == Approx(-w_full).epsilon(1e-5));
+    CHECK((o.saturation & dualmotor::kSatTopLimit) == 0);
+  }
+  // A latched Up at the limit: refused the same way.
+  tm.set_direction(1);
+  o = step(cfg.top_travel, S(0));
+  CHECK(o.command.em1_velocity == S(0));
+  CHECK((o.saturation & dualmotor::kSatTopLimit) != 0);
+  tm.set_direction(0);
+  // A NaN position: no upward motion either.
+  o = step(std::numeric_limits<S>::quiet_NaN(), S(1));
+  CHECK(o.command.em1_velocity == S(0));
+  // Saturated: never up, down at saturated_speed_fraction x transfer speed, reported.
+  m.force = cfg.load_cell_full_scale;
+  o = step(S(0), S(1));
+  CHECK(o.command.em1_velocity == S(0));
+  CHECK((o.saturation & dualmotor::kSatLoadCellSaturated) != 0);
+  o = step(S(0), S(-1));
+  CHECK(o.command.em1_velocity == Approx(-cfg.saturated_speed_fraction * w_full).epsilon(1e-5));
+  CHECK((o.saturation & dualmotor::kSatLoadCellSaturated) != 0);
+  // Just below the full scale: not saturated (an overload refuses the upward motion instead).
+  m.force = cfg.load_cell_full_scale * S(0.999);
+  o = step(S(0), S(-1));
+  CHECK(o.command.em1_velocity == Approx(-w_full).epsilon(1e-5));
+  CHECK((o.saturation & dualmotor::kSatLoadCellSaturated) == 0);
+  // The range checks of the new fields.
+  LiftConfig<S> bad = cfg;
+  bad.top_travel = S(0);
+  CHECK(!bad.validate().ok());
+  bad = cfg;
+  bad.saturated_speed_fraction = S(1.5);
+  CHECK(!bad.validate().ok());
+  bad = cfg;
+  bad.load_cell_full_scale = std::numeric_limits<S>::quiet_NaN();
+  CHECK(!bad.validate().ok());
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -288,6 +288,16 @@ struct FallArrestConfig {
   S rest_time = S(0.1);           ///< ... for this long, after EM1's ramp reached 0 [s]
   S max_braking_time = S(1.5);    ///< after this long in Braking the brake closes fully [s]
   bool em2_feedforward = true;    ///< add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking
+  /// Brake check: escalate when the brake's deceleration is missing (a stuck servo, a worn or
+  /// wet pad). The check runs once, `brake_check_delay` after the servo estimate reached the
+  /// law's torque (the predicted engagement).
+  bool brake_check = true;
+  S brake_check_delay = S(0.1);     ///< tolerance after the predicted engagement [s]
+  S brake_check_fraction = S(0.3);  ///< share of the expected speed drop that must be seen [-]
+  /// After an escalation, once at rest: EM2's torque ramps to 0 over this long to prove the
+  /// brake [s]; the output moving by brake_proof_distance ends the test (EM2 holds again).
+  S brake_proof_time = S(0.5);
+  S brake_proof_distance = S(0.005);  ///< movement that fails the brake proof [m]
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
@@ -302,6 +312,14 @@ struct FallArrestConfig {
     v.positive(section, "v_rest", v_rest);
     v.non_negative(section, "rest_time", rest_time);
     v.positive(section, "max_braking_time", max_braking_time);
+    v.range(section, "brake_check_delay", brake_check_delay, 0.02, 1.0, false, false,
+            "tolerance after the predicted brake engagement, in [0.02, 1] s");
+    v.range(section, "brake_check_fraction", brake_check_fraction, 0.0, 1.0, true, false,
+            "share of the expected speed drop, in (0, 1]");
+    v.range(section, "brake_proof_time", brake_proof_time, 0.05, 5.0, false, false,
+            "EM2's ramp to 0 proving the brake after an escalation, in [0.05, 5] s");
+    v.range(section, "brake_proof_distance", brake_proof_distance, 0.0, 0.05, true, false,
+            "movement that fails the brake proof, in (0, 0.05] m");
   }
   /// Every invalid field.
   Validation validate() const noexcept {
@@ -330,6 +348,17 @@ struct FallArrestConfig {
       "after this long in Braking the brake closes fully");
     v("em2_feedforward", &FallArrestConfig::em2_feedforward, "-",
       "add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking");
+    v("brake_check", &FallArrestConfig::brake_check, "-",
+      "escalate (EM2 full torque against the motion, EM1 to rest at its limit, alarm) when the "
+      "brake's deceleration is missing");
+    v("brake_check_delay", &FallArrestConfig::brake_check_delay, "s",
+      "tolerance after the predicted brake engagement (estimate at the law's torque)");
+    v("brake_check_fraction", &FallArrestConfig::brake_check_fraction, "-",
+      "share of the expected speed drop (expected deceleration x delay) that must be seen");
+    v("brake_proof_time", &FallArrestConfig::brake_proof_time, "s",
+      "after an escalation, at rest: EM2's torque ramps to 0 over this long to prove the brake");
+    v("brake_proof_distance", &FallArrestConfig::brake_proof_distance, "m",
+      "movement during the brake proof that fails it (EM2 holds again, for good)");
   }
 };
 
@@ -372,6 +401,7 @@ struct FallArrestOutput {
   bool brake_saturated = false;        ///< the law asked for more than the brake can give
   ArrestPlan<S> plan{};                ///< planner law: this period's plan (status kInvalidInput
                                        ///< and zeros with the paper law)
+  bool brake_ineffective = false;      ///< escalated: the brake's deceleration was missing
 
   /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
   /// (bindings, CSV/JSON where used). Never called in a control step.
@@ -397,6 +427,8 @@ struct FallArrestOutput {
       "the law asked for more than the brake can give");
     v("plan", &FallArrestOutput::plan, "-",
       "planner law: this period's plan (status kInvalidInput and zeros with the paper law)");
+    v("brake_ineffective", &FallArrestOutput::brake_ineffective, "-",
+      "escalated: the brake's deceleration was missing");
   }
 };
 
@@ -422,6 +454,8 @@ class FallArrest {
         tau2_max_(p.em2.peak_torque),
         em1_speed_(cfg.em1_speed_fraction * p.em1.no_load_speed()),
         em1_max_accel_(cfg.em1_accel_fraction * p.em1.usable_peak_torque() / p.em1.inertia),
+        em1_limit_accel_(p.em1.usable_peak_torque() / p.em1.inertia),
+        g_(p.g),
         own_servo_(cal.angle_open, cal.servo.max_speed) {}
   /// Back to Idle.
   void reset() noexcept {
@@ -435,6 +469,12 @@ class FallArrest {
     a_plan_ = S(0);
     x_det_ = S(0);
     lost_det_ = S(0);
+    check_ = BrakeCheck{};
+    check_ramp_ = false;
+    w1_esc_ = S(0);
+    proof_ = Proof::kNone;
+    proof_t_ = S(0);
+    proof_x_ = S(0);
   }
   /// Starts an arrest: speed at detection `v_detect` (< 0) [m/s], patient mass `mass` [kg]
   /// (<= 0 or NaN: unknown, the brake closes fully), the output position at detection `x_det`
@@ -514,21 +554,28 @@ class FallArrest {
           const S ff = wanted - sure * o.brake_torque_estimate;
           o.em2_feedforward = ff > S(0) ? ff : S(0);
         }
-        em2_loop(in.v0, o);
+        check_brake(in.v0, o, planned);
+        if (check_.escalated) {
+          escalate(in, o, h);
+        } else {
+          em2_loop(in.v0, o);
+        }
         const bool still = is_finite(in.w2) && std::abs(in.w2) < cfg_.w2_stop;
         phase_time_ = still ? phase_time_ + h : S(0);
         if ((still && phase_time_ >= cfg_.stop_time) || timeout) {
           phase_ = FallPhase::kHandOver;
           phase_time_ = S(0);
           w1_ref_ = is_finite(in.w1) ? in.w1 : -em1_speed_;
+          if (check_.escalated && check_ramp_) w1_ref_ = w1_esc_;
         }
         break;
       }
       case FallPhase::kHandOver: {
         t_ += h;
-        S rate = em1_max_accel_;  // max-force mode: as fast as EM1 can
+        S rate = em1_max_accel_;                        // max-force mode: as fast as EM1 can
+        if (check_.escalated) rate = em1_limit_accel_;  // no brake: EM1 to rest at its limit
         const S a_d = cfg_.method == ArrestLaw::kPlanner ? a_plan_ : cfg_.law.a_d;
-        if (cfg_.method == ArrestLaw::kPlanner || !cfg_.law.max_force) {
+        if (!check_.escalated && (cfg_.method == ArrestLaw::kPlanner || !cfg_.law.max_force)) {
           const S w_rate = kin_.R1 * a_d / kin_.r;
           if (w_rate > S(0) && w_rate < rate) rate = w_rate;
         }
@@ -539,8 +586,17 @@ class FallArrest {
         o.brake_torque = cal_.max_torque();
         o.brake_angle = cal_.angle_max;
         o.brake_torque_estimate = cal_.torque_at(predict(in, o.brake_angle, h));
-        em2_loop(in.v0, o);
-        const bool rest = w1_ref_ == S(0) && is_finite(in.v0) && std::abs(in.v0) < cfg_.v_rest;
+        if (check_.escalated) {
+          // EM2 keeps the patient; the arrest hands over to an HF mode (whose safe command
+          // relies on the brake) only once the brake proved to hold.
+          escalate(in, o, h);
+          o.v_ref = S(0);
+          prove_brake(in, o, h);
+        } else {
+          em2_loop(in.v0, o);
+        }
+        const bool rest = w1_ref_ == S(0) && is_finite(in.v0) && std::abs(in.v0) < cfg_.v_rest &&
+                          (!check_.escalated || proof_ == Proof::kPassed);
         phase_time_ = rest ? phase_time_ + h : S(0);
         if (rest && phase_time_ >= cfg_.rest_time) {
           phase_ = FallPhase::kStopped;
@@ -557,6 +613,7 @@ class FallArrest {
     }
     o.phase = phase_;
     o.phase_changed = phase_ != before;
+    o.brake_ineffective = check_.escalated;
     return o;
   }
   /// Current phase.
@@ -571,8 +628,133 @@ class FallArrest {
   S em1_max_accel() const noexcept { return em1_max_accel_; }
   /// The configuration.
   const FallArrestConfig<S>& config() const noexcept { return cfg_; }
+  /// True once the brake check escalated in this arrest (kept until start()/reset()).
+  bool brake_ineffective() const noexcept { return check_.escalated; }
+  /// The brake check's figures: the speed drop seen since the detection [m/s] (`value`) and
+  /// the drop required [m/s] (`limit`) at the check; both 0 until the check ran.
+  S brake_check_value() const noexcept { return check_.drop; }
+  /// @copydoc brake_check_value()
+  S brake_check_limit() const noexcept { return check_.required; }
+  /// The brake proof after an escalation: 0 not run, 1 running, 2 failed (EM2 holds), 3
+  /// passed (the brake holds; the arrest goes on to Stopped).
+  int brake_proof() const noexcept { return static_cast<int>(proof_); }
 
  private:
+  // The brake check's state (one arrest).
+  struct BrakeCheck {
+    bool engaged = false;    // the estimate reached the law's torque
+    bool done = false;       // the check ran
+    bool escalated = false;  // it found the deceleration missing
+    S t_engaged = S(0);      // time since detection of the predicted engagement [s]
+    S vref_engaged = S(0);   // planner: the reference speed then [m/s]
+    S drop = S(0);           // speed drop seen at the check, from the detection speed [m/s]
+    S required = S(0);       // speed drop required [m/s]
+  };
+
+  // The speed drop the law expects from the predicted engagement to now [m/s]: the planner's
+  // reference (its plan integrated); the paper law's a_d over that time, limited to what the
+  // fully closed brake gives the known mass (max-force mode: that deceleration). 0: no
+  // expectation (unknown mass, or a brake too weak to decelerate the patient).
+  S expected_drop(bool planned) const noexcept {
+    if (planned) return v_ref_ - check_.vref_engaged;
+    if (!(mass_ > S(0))) return S(0);
+    const S a_full = cal_.max_torque() * kin_.R2 / (kin_.r * mass_) - g_;
+    S a = cfg_.law.max_force ? a_full : cfg_.law.a_d;
+    if (a_full < a) a = a_full;
+    return a > S(0) ? a * (t_ - check_.t_engaged) : S(0);
+  }
+  // The predicted engagement (the estimate at 90 % of the law's torque), then one check
+  // brake_check_delay later: the downward speed must have dropped from the detection speed by
+  // brake_check_fraction of the expected drop since the engagement (never more than that
+  // fraction of the detection speed).
+  void check_brake(S v0, const FallArrestOutput<S>& o, bool planned) noexcept {
+    BrakeCheck& c = check_;
+    if (!cfg_.brake_check || c.done) return;
+    if (!c.engaged) {
+      if (o.brake_torque > S(0) && o.brake_torque_estimate >= S(0.9) * o.brake_torque) {
+        c.engaged = true;
+        c.t_engaged = t_;
+        c.vref_engaged = v_ref_;
+      }
+      return;
+    }
+    if (t_ - c.t_engaged < cfg_.brake_check_delay) return;
+    c.done = true;
+    const S expected = expected_drop(planned);
+    if (!(expected > S(0))) return;
+    c.required = cfg_.brake_check_fraction * expected;
+    const S cap = cfg_.brake_check_fraction * -v_det_;
+    if (c.required > cap) c.required = cap;
+    c.drop = is_finite(v0) ? v0 - v_det_ : S(0);
+    c.escalated = !(c.drop >= c.required);
+  }
+  // Escalation: EM2 at full torque against the downward motion (a hold with the known weight
+  // and a stiff speed loop near rest), EM1 to rest as fast as its peak torque allows.
+  // (HandOver ramps EM1 itself, at the same limit.)
+  void escalate(const FallArrestInput<S>& in, FallArrestOutput<S>& o, S h) noexcept {
+    if (phase_ == FallPhase::kBraking) o.em1_velocity = escalated_w1(in.w1, em1_limit_accel_ * h);
+    const S hold = mass_ > S(0) ? mass_ * g_ * kin_.r / kin_.R2 : S(0);
+    const S k_stop = tau2_max_ / S(0.05);  // full torque at 5 cm/s downward beyond the hold
+    const S req = hold - k_stop * in.v0;
+    o.em2_feedforward = hold;
+    o.em2_torque_request = req;
+    if (!is_finite(req)) {
+      o.em2_torque = tau2_max_;  // no speed: the full torque upward, against a fall
+      o.em2_saturated = true;
+      return;
+    }
+    o.em2_torque = clamp(req, -tau2_max_, tau2_max_);
+    o.em2_saturated = o.em2_torque != req;
+  }
+  // The brake proof (HandOver, escalated): at rest (EM1's ramp at 0, |v0| < v_rest) for
+  // rest_time, EM2's torque ramps to 0 over brake_proof_time; moving brake_proof_distance from
+  // where it started fails the proof for good (EM2's full hold again), the end of the ramp
+  // passes it (EM2 at 0, the brake holds).
+  void prove_brake(const FallArrestInput<S>& in, FallArrestOutput<S>& o, S h) noexcept {
+    switch (proof_) {
+      case Proof::kNone: {
+        const bool rest = w1_ref_ == S(0) && is_finite(in.v0) && std::abs(in.v0) < cfg_.v_rest;
+        proof_t_ = rest ? proof_t_ + h : S(0);
+        if (rest && proof_t_ >= cfg_.rest_time && is_finite(in.x0)) {
+          proof_ = Proof::kRunning;
+          proof_t_ = S(0);
+          proof_x_ = in.x0;
+        }
+        break;
+      }
+      case Proof::kRunning: {
+        proof_t_ += h;
+        if (!(std::abs(in.x0 - proof_x_) <= cfg_.brake_proof_distance)) {
+          proof_ = Proof::kFailed;
+          break;
+        }
+        const S k = S(1) - proof_t_ / cfg_.brake_proof_time;
+        if (k <= S(0)) {
+          proof_ = Proof::kPassed;
+          o.em2_torque = S(0);
+        } else {
+          o.em2_torque *= k;
+        }
+        break;
+      }
+      case Proof::kPassed:
+        o.em2_torque = S(0);
+        break;
+      case Proof::kFailed:
+        break;
+    }
+  }
+  // In Braking EM1's reference is its downward speed: on escalation it starts from the
+  // measured speed (or that reference) and ramps to rest.
+  S escalated_w1(S w1, S dw) noexcept {
+    if (!check_ramp_) {
+      check_ramp_ = true;
+      w1_esc_ = is_finite(w1) ? w1 : -em1_speed_;
+    }
+    w1_esc_ = w1_esc_ < -dw ? w1_esc_ + dw : (w1_esc_ > dw ? w1_esc_ - dw : S(0));
+    return w1_esc_;
+  }
+
   // The servo estimate after this period's command: the controller's tracker moved towards
   // `angle` over `h` (without changing it: the controller steps it once, after the output), or
   // the block's own estimate when it runs on its own.
@@ -603,6 +785,15 @@ class FallArrest {
   S tau2_max_;
   S em1_speed_;
   S em1_max_accel_;
+  S em1_limit_accel_;  // EM1's peak torque over its inertia [rad/s^2]
+  S g_;
+  BrakeCheck check_{};
+  bool check_ramp_ = false;  // escalation: EM1's ramp started
+  enum class Proof : std::uint8_t { kNone = 0, kRunning = 1, kFailed = 2, kPassed = 3 };
+  Proof proof_ = Proof::kNone;  // the brake proof after an escalation
+  S proof_t_ = S(0);            // its timer [s]
+  S proof_x_ = S(0);            // the output position where it started [m]
+  S w1_esc_ = S(0);             // escalation: EM1's ramp [rad/s]
   FallPhase phase_ = FallPhase::kIdle;
   S t_ = S(0);
   S phase_time_ = S(0);

@@ -275,6 +275,8 @@ class LiftController {
     sup.force_desired = assistance_.force_desired();
     sup.force_new = in.force_new;
     safety_.supervise(sup, dt);
+    // A saturated load cell is tolerated in Transfer only (TransferMode: no upward motion).
+    safety_.set_force_saturation(cfg_.load_cell_full_scale, fsm_.mode() == Mode::kTransfer);
     safety_.step(m, dt);
     st.fault_present = safety_.current().active();
     st.power_loss_hazard =
@@ -329,6 +331,8 @@ class LiftController {
   const Validation& issues() const noexcept { return issues_; }
   /// The controller's state outside the blocks.
   const State& state() const noexcept { return st_; }
+  /// The fall-arrest block (its phase, last output and the brake check's figures).
+  const FallArrestMode<S>& arrest_block() const noexcept { return arrest_; }
   /// The safety monitor (its limits, derived from the actuator).
   const SafetyMonitor<S>& safety() const noexcept { return safety_; }
 
@@ -398,6 +402,10 @@ class LiftController {
       fsm_ = ModeFsm<S>(cfg.fsm, model_.fsm);
       typename TransferMode<S>::Config tc;
       tc.transfer_speed = cfg.transfer_speed;
+      tc.top_travel = cfg.top_travel;
+      tc.overload_factor = cfg.overload_factor;
+      tc.load_cell_full_scale = cfg.load_cell_full_scale;
+      tc.saturated_speed_fraction = cfg.saturated_speed_fraction;
       tc.engage.settle_time = cfg.brake_settle_time;
       tc.engage.release_time = cfg.em2_release_time;
       tc.weighing = cfg.weighing;

@@ -134,6 +134,21 @@ struct LiftConfig {
   S unloading_rate = S(400);         ///< rate limit of the unloading force set-point [N/s]
   S brake_settle_time = S(0.05);     ///< wait after the servo estimate reached its target [s]
   S em2_release_time = S(0.2);       ///< ramp of EM2's torque to 0 once the brake holds [s]
+  /// Top travel limit: the highest output position x0 above the reference taken at power-up
+  /// (reset) that Up or an upward jog may reach in Transfer [m]; lowering stays allowed. The
+  /// prototype's 2.0 m is a ceiling lift's strap travel (bed to the highest transfer height).
+  S top_travel = S(2.0);
+  /// Overload: upward motion is refused in Transfer while the strap carries more than this x
+  /// the rated load (FsmLimits::mass_max g) [-]. Below the strap load at which EM1, at the
+  /// transfer speed, falls behind its command (else the EM1 tracking check latches first).
+  S overload_factor = S(1.03);
+  /// The load cell's full scale [N]: a reading at or above it is saturated (the load is
+  /// unknown). In Transfer upward motion is refused and lowering runs at
+  /// saturated_speed_fraction x transfer_speed; elsewhere it is force_high (the safe state),
+  /// whether or not it exceeds the safety monitor's force limit.
+  S load_cell_full_scale = S(5000);
+  S saturated_speed_fraction = S(0.25);  ///< lowering speed on a saturated reading, of
+                                         ///< transfer_speed [-]
 
   /// A complete configuration for actuator `p`: the force-controller preset `a` with `p`'s
   /// limits, a brake calibration for `p`'s brake (the prototype caliper's angles, slope from the
@@ -196,6 +211,15 @@ struct LiftConfig {
       "wait after the servo estimate reached its target");
     v("em2_release_time", &LiftConfig::em2_release_time, "s",
       "ramp of EM2's torque to 0 once the brake holds");
+    v("top_travel", &LiftConfig::top_travel, "m",
+      "highest output position above the power-up reference that Up or an upward jog reaches");
+    v("overload_factor", &LiftConfig::overload_factor, "-",
+      "Transfer: upward motion refused while the strap carries more than this x the rated load");
+    v("load_cell_full_scale", &LiftConfig::load_cell_full_scale, "N",
+      "load cell full scale: a reading at or above it is saturated (Transfer: no upward motion, "
+      "slow lowering)");
+    v("saturated_speed_fraction", &LiftConfig::saturated_speed_fraction, "-",
+      "lowering speed on a saturated load-cell reading, of transfer_speed");
   }
 };
 
@@ -288,6 +312,12 @@ Validation LiftConfig<S>::validate() const noexcept {
   v.range("lift", "unloading_rate", unloading_rate, 0.0, 1e5, true, false);
   v.range("lift", "brake_settle_time", brake_settle_time, 0.0, 10.0);
   v.range("lift", "em2_release_time", em2_release_time, 0.0, 10.0, true, false);
+  v.range("lift", "top_travel", top_travel, 0.05, 10.0, false, false,
+          "the strap travel above the power-up position, in [0.05, 10] m");
+  v.range("lift", "overload_factor", overload_factor, 1.0, 2.0, false, false,
+          "x the rated load, in [1, 2]");
+  v.range("lift", "saturated_speed_fraction", saturated_speed_fraction, 0.0, 1.0, true, false);
+  v.range("lift", "load_cell_full_scale", load_cell_full_scale, 1.0, 1e5, false, false);
   if (!act_ok) return v;  // the cross-checks below compare with a valid actuator
 
   // Cross-checks: every coupling between the parts and the actuator.

@@ -26,20 +26,27 @@ namespace dualmotor {
 
 /// Bits of LiftStatus::saturation: which command or set-point was limited this period.
 enum SaturationFlag : std::uint32_t {
-  kSatNone = 0,                   ///< nothing limited
-  kSatEm2Torque = 1u << 0,        ///< output stage: |em2_torque| limited to em2.peak_torque
-  kSatEm1Velocity = 1u << 1,      ///< output stage: |em1_velocity| limited to EM1 no-load speed
-  kSatBrakeAngle = 1u << 2,       ///< output stage: brake angle limited to [open, max]
-  kSatBrakeTorque = 1u << 3,      ///< output stage: brake torque limited to [0, max]
-  kSatNonFinite = 1u << 4,        ///< output stage: a non-finite command replaced (safe state)
-  kSatForceController = 1u << 5,  ///< the force controller limited its EM2 torque
-  kSatBrakeLaw = 1u << 6,         ///< the brake law asked for more than the brake gives
-  kSatArrestEm2 = 1u << 7,        ///< the arrest's EM2 speed loop hit EM2's peak torque
-  kSatJog = 1u << 8,              ///< jog outside [-1, 1] or non-finite
-  kSatRecoverySpeed = 1u << 9,    ///< the recovery position loop hit recovery_speed
-  kSatEm1Torque = 1u << 10,       ///< output stage: |em1_torque| limited
-  kSatOverload = 1u << 11,        ///< Transfer: upward motion refused, the strap load is above
-                                  ///< overload_factor x the rated load (lowering allowed)
+  kSatNone = 0,                      ///< nothing limited
+  kSatEm2Torque = 1u << 0,           ///< output stage: |em2_torque| limited to em2.peak_torque
+  kSatEm1Velocity = 1u << 1,         ///< output stage: |em1_velocity| limited to EM1 no-load speed
+  kSatBrakeAngle = 1u << 2,          ///< output stage: brake angle limited to [open, max]
+  kSatBrakeTorque = 1u << 3,         ///< output stage: brake torque limited to [0, max]
+  kSatNonFinite = 1u << 4,           ///< output stage: a non-finite command replaced (safe state)
+  kSatForceController = 1u << 5,     ///< the force controller limited its EM2 torque
+  kSatBrakeLaw = 1u << 6,            ///< the brake law asked for more than the brake gives
+  kSatArrestEm2 = 1u << 7,           ///< the arrest's EM2 speed loop hit EM2's peak torque
+  kSatJog = 1u << 8,                 ///< jog outside [-1, 1] or non-finite
+  kSatRecoverySpeed = 1u << 9,       ///< the recovery position loop hit recovery_speed
+  kSatEm1Torque = 1u << 10,          ///< output stage: |em1_torque| limited
+  kSatOverload = 1u << 11,           ///< Transfer: upward motion refused, the strap load is above
+                                     ///< overload_factor x the rated load (lowering allowed)
+  kSatTopLimit = 1u << 12,           ///< Transfer: upward motion refused at the top travel limit
+                                     ///< (LiftConfig::top_travel; lowering allowed)
+  kSatLoadCellSaturated = 1u << 13,  ///< Transfer: the load cell reads its full scale: upward
+                                     ///< motion refused, lowering at the slow saturated speed
+  kSatBrakeIneffective = 1u << 14,   ///< alarm, FallArrest: the brake's deceleration was missing
+                                     ///< at its expected time; EM2 and EM1 brake instead
+                                     ///< (set every period of that arrest)
 };
 
 /// What every mode block sees in a period.
@@ -125,9 +132,13 @@ class TransferMode {
  public:
   /// Parameters.
   struct Config {
-    S transfer_speed = S(0.04);  ///< speed at jog = 1 [m/s]
-    S overload_factor = S(1.1);  ///< upward motion refused above this x the rated load
-                                 ///< (FsmLimits::mass_max g) [-]
+    S transfer_speed = S(0.04);            ///< speed at jog = 1 [m/s]
+    S overload_factor = S(1.03);           ///< upward motion refused above this x the rated load
+                                           ///< (FsmLimits::mass_max g) [-]
+    S top_travel = S(2.0);                 ///< upward motion refused at x0 >= this [m]
+    S load_cell_full_scale = S(5000);      ///< a reading at or above this is saturated [N]
+    S saturated_speed_fraction = S(0.25);  ///< lowering speed on a saturated reading, of
+                                           ///< transfer_speed [-]
     typename BrakeEngage<S>::Config engage{};  ///< brake hand-over
     WeighingConfig<S> weighing{};              ///< patient weighing
   };
@@ -160,7 +171,9 @@ class TransferMode {
   ModeOutput<S> step(const ModeInput<S>& in) noexcept {
     ModeOutput<S> o;
     o.command = safe_command(cal_);
-    weighing_.step(in.v0, in.m->force, in.force_new, in.h);
+    // A saturated reading (the cell at its full scale) tells no load: it is not weighed.
+    const bool saturated = in.m->force >= cfg_.load_cell_full_scale;
+    weighing_.step(in.v0, in.m->force, in.force_new && !saturated, in.h);
     if (st_.engage.st.active) {
       const bool closed = in.servo != nullptr && in.servo->angle() >= cal_.angle_max;
       o.command.em2_torque = st_.engage.step(cfg_.engage, closed, in.h);
@@ -181,7 +194,19 @@ class TransferMode {
       dir = S(0);
       o.saturation |= kSatOverload;
     }
-    o.command.em1_velocity = dir * cfg_.transfer_speed * kin_.R1 / kin_.r;
+    // The top travel limit: no upward motion at or above it (NaN position: none either).
+    if (dir > S(0) && !(in.x0 < cfg_.top_travel)) {
+      dir = S(0);
+      o.saturation |= kSatTopLimit;
+    }
+    S speed = cfg_.transfer_speed;
+    if (saturated) {
+      // The load is unknown: never up; lowering slowly (EM1 on its encoder), holding allowed.
+      o.saturation |= kSatLoadCellSaturated;
+      if (dir > S(0)) dir = S(0);
+      speed = cfg_.saturated_speed_fraction * cfg_.transfer_speed;
+    }
+    o.command.em1_velocity = dir * speed * kin_.R1 / kin_.r;
     return o;
   }
 
@@ -195,7 +220,7 @@ class TransferMode {
   Kinematics<S> kin_{};
   BrakeCalibration<S> cal_{};
   Weighing<S> weighing_{};
-  S overload_ = S(2935);  // strap load above which upward motion is refused [N]
+  S overload_ = S(2748);  // strap load above which upward motion is refused [N]
   State st_{};
 };
 
@@ -399,6 +424,7 @@ class FallArrestMode {
     last_ = arrest_.step(fi, in.h);
     if (last_.em2_saturated) o.saturation |= kSatArrestEm2;
     if (last_.brake_saturated) o.saturation |= kSatBrakeLaw;
+    if (last_.brake_ineffective) o.saturation |= kSatBrakeIneffective;
     Command<S>& c = o.command;
     c.em1_mode = Em1Mode::kVelocity;
     c.em1_velocity = last_.em1_velocity;
@@ -419,6 +445,8 @@ class FallArrestMode {
   FallPhase phase() const noexcept { return arrest_.phase(); }
   /// The last output (v_ref, feedforward, plan).
   const FallArrestOutput<S>& last() const noexcept { return last_; }
+  /// The arrest block (the brake check's figures).
+  const FallArrest<S>& arrest() const noexcept { return arrest_; }
 
  private:
   FallArrest<S> arrest_;

@@ -486,6 +486,16 @@ class SafetyMonitor {
   S w2_down_limit() const noexcept { return w2_fall_ > w2_max_ ? w2_fall_ : w2_max_; }
   /// Load-cell force limit [N].
   S force_limit() const noexcept { return force_max_; }
+  /// The load cell's full scale `full_scale` [N] (set by the lift controller each period;
+  /// +inf, the default, when unknown) and whether a saturated reading (at or above it) is
+  /// `tolerated` this period (Transfer: the controller refuses upward motion and lowers
+  /// slowly). A saturated reading that is not tolerated is force_high even below
+  /// force_limit(); a tolerated one is never force_high. @rt_safe
+  void set_force_saturation(S full_scale, bool tolerated) noexcept {
+    sat_scale_ = is_finite(full_scale) && full_scale > S(0) ? full_scale
+                                                            : std::numeric_limits<S>::infinity();
+    sat_tolerated_ = tolerated;
+  }
 
  private:
   static SafetyFault make(FaultCause c, MeasurementField f, S value, S limit) noexcept {
@@ -561,7 +571,14 @@ class SafetyMonitor {
     if (m.force < -cfg_.force_margin) {
       return make(FaultCause::kForceLow, F::kForce, m.force, -cfg_.force_margin);
     }
-    if (m.force > force_max_) return make(FaultCause::kForceHigh, F::kForce, m.force, force_max_);
+    if (m.force >= sat_scale_) {
+      if (!sat_tolerated_) {
+        return make(FaultCause::kForceHigh, F::kForce, m.force,
+                    force_max_ < sat_scale_ ? force_max_ : sat_scale_);
+      }
+    } else if (m.force > force_max_) {
+      return make(FaultCause::kForceHigh, F::kForce, m.force, force_max_);
+    }
     if (sc_.fault.active()) return sc_.fault;
     if (tick_diff(m.time, m.encoder_stamp) > enc_max_age_) {
       return make_ticks(FaultCause::kEncoderStale, F::kEncoderStamp,
@@ -661,6 +678,8 @@ class SafetyMonitor {
   SafetyConfig<S> cfg_;
   S w1_max_, w2_max_, force_max_;
   S w2_fall_ = S(0);  // downward EM2 speed a fall arrest's own motion explains [rad/s]
+  S sat_scale_ = std::numeric_limits<S>::infinity();  // load-cell full scale [N]
+  bool sat_tolerated_ = false;                        // a saturated reading is tolerated
   Tick max_jump_, tolerance_, max_age_, max_skew_, enc_max_age_;
   S spike_w_[2];
   S mismatch_w_[2];

@@ -2,12 +2,20 @@
 // The Monte-Carlo campaign's C++ chunk runner for dualmotor.campaign (the Dask driver). Bound
 // under private names (`_campaign_*`): the public Python API is the dualmotor.campaign module.
 #include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "common.hpp"
+#include "dualmotor/control/arrest_planner.hpp"
+#include "dualmotor/control/lift_model.hpp"
 #include "dualmotor_sim/campaign.hpp"
+#include "dualmotor_sim/experiments.hpp"
 #include "dualmotor_sim/identification.hpp"
+#include "dualmotor_sim/robot_io.hpp"
 
 namespace dualmotor::py_bindings {
 namespace {
@@ -27,13 +35,38 @@ dsim::Range to_range(const std::string& key, const py::handle& v) {
   throw py::value_error("campaign option " + key + " must be a (min, max) pair or a number");
 }
 
-// A dict of options -> CampaignOptions (ValueError naming an unknown key or a bad value).
-dsim::CampaignOptions to_options(const py::dict& d) {
+// The options of one call: CampaignOptions and the robot it points to (owned here).
+struct Options {
   dsim::CampaignOptions o;
+  std::shared_ptr<const dsim::Robot> robot;  // null: the built-in prototype
+};
+
+// The option `robot`: the robot file's JSON text (a str, as Robot.to_json() gives it) or the
+// same as a dict; ValueError naming the JSON path when it does not load.
+std::shared_ptr<const dsim::Robot> to_robot(const py::handle& v) {
+  std::string text;
+  if (py::isinstance<py::str>(v)) {
+    text = v.cast<std::string>();
+  } else if (py::isinstance<py::dict>(v)) {
+    text = py::module_::import("json").attr("dumps")(v).cast<std::string>();
+  } else {
+    throw py::value_error("campaign option robot must be the robot's JSON text (Robot.to_json())");
+  }
+  dsim::RobotLoad l = dsim::parse_robot(text, "campaign option robot");
+  if (!l.ok) throw py::value_error(l.error);
+  return std::make_shared<const dsim::Robot>(std::move(l.robot));
+}
+
+// A dict of options -> CampaignOptions (ValueError naming an unknown key or a bad value).
+Options to_options(const py::dict& d) {
+  Options out;
+  dsim::CampaignOptions& o = out.o;
   for (const auto& item : d) {
     const std::string k = py::str(item.first);
     const py::handle v = item.second;
-    if (k == "seed") {
+    if (k == "robot") {
+      if (!v.is_none()) out.robot = to_robot(v);
+    } else if (k == "seed") {
       const long long s = v.cast<long long>();
       if (s < 0)
         throw py::value_error("campaign option seed = " + std::to_string(s) + " must be >= 0");
@@ -94,9 +127,31 @@ dsim::CampaignOptions to_options(const py::dict& d) {
       throw py::value_error("unknown campaign option '" + k + "'");
     }
   }
+  o.robot = out.robot.get();
   const std::string e = o.validate();
   if (!e.empty()) throw py::value_error("invalid campaign options:\n" + e);
-  return o;
+  return out;
+}
+
+// The identification a robot's campaign runs with, computed once per process and robot (as
+// the CLI does once per run): the cached prototype one for the prototype. Called without the
+// GIL; the identification sweeps of another robot take a few seconds.
+std::shared_ptr<const dsim::Identification> identification_of(const dsim::Robot* robot) {
+  static std::mutex mu;
+  static std::map<std::string, std::shared_ptr<const dsim::Identification>> cache;
+  const std::lock_guard<std::mutex> lock(mu);
+  dsim::Robot key_robot = robot != nullptr ? *robot : dsim::prototype_robot();
+  key_robot.name.clear();  // name and notes do not change the mechanics
+  key_robot.notes.clear();
+  const std::string key = dsim::robot_to_json(key_robot);
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    it = cache
+             .emplace(key, std::make_shared<const dsim::Identification>(
+                               dsim::robot_identification(key_robot)))
+             .first;
+  }
+  return it->second;
 }
 
 py::dict to_columns(const std::vector<dsim::CampaignRecord>& recs) {
@@ -155,13 +210,15 @@ void bind_campaign(py::module_& m) {
         "True when the lift controller has the planner law and the predictive detector.");
   m.def(
       "_campaign_options",
-      [](const py::dict& options) { return dsim::campaign_options_json(to_options(options)); },
+      [](const py::dict& options) { return dsim::campaign_options_json(to_options(options).o); },
       py::arg("options"),
-      "Canonical JSON of the options that define the records (ValueError when invalid).");
+      "Canonical JSON of the options that define the records, without the robot (ValueError "
+      "when invalid).");
   m.def(
       "_campaign_samples",
       [](const py::dict& options, std::uint64_t start, std::uint64_t count) {
-        const dsim::CampaignOptions o = to_options(options);
+        const Options opts = to_options(options);
+        const dsim::CampaignOptions& o = opts.o;
         std::vector<dsim::CampaignRecord> recs(count);
         for (std::uint64_t i = 0; i < count; ++i)
           recs[i].sample = dsim::make_campaign_sample(o, start + i);
@@ -172,12 +229,12 @@ void bind_campaign(py::module_& m) {
   m.def(
       "_campaign_run",
       [](const py::dict& options, std::uint64_t start, std::uint64_t count, unsigned threads) {
-        const dsim::CampaignOptions o = to_options(options);
-        const dsim::Identification& id = dsim::prototype_identification();  // under the GIL
+        const Options opts = to_options(options);
         std::vector<dsim::CampaignRecord> recs;
         {
           py::gil_scoped_release release;
-          recs = dsim::run_campaign_range(o, start, count, id, threads, 16);
+          const auto id = identification_of(opts.robot.get());
+          recs = dsim::run_campaign_range(opts.o, start, count, *id, threads, 16);
         }
         return to_columns(recs);
       },
@@ -187,24 +244,38 @@ void bind_campaign(py::module_& m) {
   m.def(
       "_campaign_run_samples",
       [](const py::dict& options, const py::dict& samples, unsigned threads) {
-        const dsim::CampaignOptions o = to_options(options);
+        const Options opts = to_options(options);
         const std::vector<dsim::CampaignSample> s = to_samples(samples);
-        const dsim::Identification& id = dsim::prototype_identification();
         std::vector<dsim::CampaignRecord> recs;
         {
           py::gil_scoped_release release;
-          recs = dsim::run_campaign_samples(o, s, id, threads);
+          const auto id = identification_of(opts.robot.get());
+          recs = dsim::run_campaign_samples(opts.o, s, *id, threads);
         }
         return to_columns(recs);
       },
       py::arg("options"), py::arg("samples"), py::arg("threads") = 1,
       "Runs explicit samples (a dict with the sample columns, e.g. from _campaign_samples, "
       "edited). Returns a dict of numpy arrays.");
-  m.def("_campaign_boundary_mass", &dsim::campaign_boundary_mass, py::arg("servo_delay"),
-        py::arg("detection_speed"), py::arg("height_lost"), py::arg("a_limit"),
-        py::arg("budget") = 0.40,
-        "Largest mass [kg] the planner's model arrests within the budget at <= a_limit for a "
-        "servo delay [s], detection speed [m/s] and height lost at detection [m].");
+  m.def(
+      "_campaign_boundary_mass",
+      [](double servo_delay, double detection_speed, double height_lost, double a_limit,
+         double budget, const std::optional<dsim::Robot>& robot) {
+        if (!robot) {
+          return dsim::campaign_boundary_mass(servo_delay, detection_speed, height_lost, a_limit,
+                                              budget);
+        }
+        // The robot's own planner model (drum, ratio, brake, servo, moving mass).
+        ArrestPlannerConfig<double> c = LiftModel<double>::derive(robot->lift).planner;
+        c.servo_delay = servo_delay;
+        c.budget = budget;
+        return max_arrestable_mass(c, detection_speed, height_lost, a_limit);
+      },
+      py::arg("servo_delay"), py::arg("detection_speed"), py::arg("height_lost"),
+      py::arg("a_limit"), py::arg("budget") = 0.40, py::arg("robot") = py::none(),
+      "Largest mass [kg] the planner's model arrests within the budget at <= a_limit for a "
+      "servo delay [s], detection speed [m/s] and height lost at detection [m], on `robot` "
+      "(a Robot; default: the prototype).");
 }
 
 }  // namespace dualmotor::py_bindings

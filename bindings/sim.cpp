@@ -613,10 +613,29 @@ void bind_runner(py::module_& m) {
   m.def(
       "run_scenario",
       [](const Scenario s, const std::optional<LiftConfig<S>> lift,
-         const std::optional<SimConfig> sim) {  // copies: validated and used alike
+         const std::optional<SimConfig> sim,
+         const std::optional<Robot> robot) {  // copies: validated and used alike
         throw_if_invalid(s.validate());
-        const LiftConfig<S> lc = lift ? *lift : identified_lift_config(s);
-        const SimConfig base = sim ? *sim : prototype_sim_config(s.sim.seed);
+        LiftConfig<S> lc;
+        if (lift) {
+          lc = *lift;
+        } else if (robot) {  // the robot's controller with its plant's identification
+          Identification id;
+          {
+            py::gil_scoped_release release;  // `robot` is this call's own copy
+            id = robot_identification(*robot);
+          }
+          lc = lift_config_for(s, id, &*robot);
+        } else {
+          lc = identified_lift_config(s);
+        }
+        SimConfig base = prototype_sim_config(s.sim.seed);
+        if (sim) {
+          base = *sim;
+        } else if (robot) {  // the robot's true plant with the scenario's noise seed
+          base = robot->sim;
+          base.seed = s.sim.seed;
+        }
         throw_if_invalid(lc.validate());
         SimConfig sc;
         if (!make_sim_config(s, base, sc)) {
@@ -632,12 +651,16 @@ void bind_runner(py::module_& m) {
         return run_log(*r);
       },
       py::arg("scenario"), py::arg("lift_config") = py::none(), py::arg("sim_config") = py::none(),
+      py::arg("robot") = py::none(),
       "Runs a whole scenario closed-loop in C++ (GIL released).\n\n"
       "Parameters\n----------\nscenario : Scenario\nlift_config : LiftConfig, optional\n"
-      "    Default: lift_config_for(scenario, prototype_identification()), the preset of the\n"
-      "    scenario's algorithm and fall settings with the compensator and brake calibration\n"
-      "    identified on the simulated plant (what run_trial and the CLI use).\n"
-      "sim_config : SimConfig, optional\n    Default: prototype_sim_config(scenario.sim.seed).\n\n"
+      "    Default: lift_config_for(scenario, robot_identification(robot), robot=robot), the\n"
+      "    preset of the scenario's algorithm and fall settings with the compensator and brake\n"
+      "    calibration identified on the simulated plant (what run_trial and the CLI use).\n"
+      "sim_config : SimConfig, optional\n    Default: the robot's sim with the scenario's seed\n"
+      "    (prototype_sim_config(scenario.sim.seed) for the prototype).\n"
+      "robot : Robot, optional\n    The robot both defaults come from (load_robot(path));\n"
+      "    default: the prototype.\n\n"
       "Returns\n-------\ndict of str -> numpy.ndarray\n    Every recorded column (time [s], x0 "
       "[m], v0 [m/s], force_measured [N], mode, ...), one row per control period.");
 }
@@ -690,6 +713,16 @@ void bind_identification(py::module_& m) {
         return prototype_identification();
       },
       "The prototype's identification with default options (computed once per process).");
+  m.def(
+      "robot_identification",
+      [](const Robot r) {  // a copy (GIL released below)
+        py::gil_scoped_release release;
+        return robot_identification(r);
+      },
+      py::arg("robot"),
+      "The identification of `robot`'s simulated plant (friction and brake sweeps, the CLI's "
+      "and campaign's): the cached prototype_identification() for the prototype's mechanics, "
+      "a few seconds of sweeps for another robot (GIL released).");
 }
 
 const Identification& identification_or_default(const Identification* id) {

@@ -4,7 +4,7 @@
 Each controller runs the same course (same patient, same noise seed) in C++; the force error is
 split at |v0| = 0.3 m/s as in the paper (standing/sitting vs walking) and plotted.
 
-    python3 examples/python/compare_controllers.py [--fast] [--out DIR]
+    python3 examples/python/compare_controllers.py [--fast] [--out DIR] [--robot FILE]
 """
 import os
 
@@ -30,17 +30,18 @@ def main():
                 p.distance = 1.0
         course.phases = phases
         course.sim.duration = sum(p.length() for p in phases)
-    # The compensator's b, c, d and the brake calibration identified on the simulated plant
-    # (never the plant's own parameters), as in the paper and the CLI.
-    ident = dm.prototype_identification()
+    # The compensator's b, c, d and the brake calibration identified on the robot's simulated
+    # plant (never the plant's own parameters), as in the paper and the CLI.
+    robot = args.robot
+    ident = dm.robot_identification(robot)
     plt = pyplot()
     fig, ax = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
     rows = []
     for alg in CONTROLLERS:
         s = dm.Scenario.from_dict(course.to_dict())
         s.controller.algorithm = alg
-        lift = dm.lift_config_for(s, ident)
-        log = dm.run_scenario(s, lift_config=lift)
+        lift = dm.lift_config_for(s, ident, robot=robot)
+        log = dm.run_scenario(s, lift_config=lift, robot=robot)  # the plant: robot.sim
         fast, slow = dm.reports.split_by_speed(log, 0.3)
         rows.append((alg, fast, slow))
         a = log["mode"] == int(dm.Mode.ASSISTANCE)

@@ -1,17 +1,18 @@
 # SPDX-License-Identifier: MIT
 """Run the complete trial (assistance -> fall -> arrest -> recovery -> transfer) and plot it.
 
-The paper's Fig. "fulltrial" on the simulated prototype: the whole scenario runs in C++ (GIL
-released) and comes back as numpy arrays; the figure is drawn by dualmotor.plotting.
+The paper's Fig. "fulltrial" on the simulated prototype (or on the robot of --robot FILE): the
+whole scenario runs in C++ (GIL released) and comes back as numpy arrays; the figure is drawn
+by dualmotor.plotting.
 
-    python3 examples/python/complete_trial.py [--fast] [--out DIR]
+    python3 examples/python/complete_trial.py [--fast] [--out DIR] [--robot FILE]
 """
 import os
 
 import numpy as np
 
 import dualmotor as dm
-from _common import parse_args
+from _common import parse_args, plant
 
 
 def main():
@@ -20,10 +21,12 @@ def main():
     if args.fast:
         # A coarser physics step (still 10 steps per control period): same story, 4x faster.
         scenario.sim.physics_rate = 2500.0
-    # The controller as the CLI runs it: the prototype preset with the compensator and brake
-    # calibration identified on the simulated plant (not the plant's own parameters).
-    lift = dm.lift_config_for(scenario, dm.prototype_identification())
-    runner = dm.ScenarioRunner(scenario, dm.prototype_sim_config(scenario.sim.seed), lift)
+    # The controller as the CLI runs it: the robot file's lift section with the compensator and
+    # brake calibration identified on the robot's simulated plant (not the plant's own
+    # parameters), on the plant of the file's sim section.
+    robot = args.robot
+    lift = dm.lift_config_for(scenario, dm.robot_identification(robot), robot=robot)
+    runner = dm.ScenarioRunner(scenario, plant(robot, scenario), lift)
     runner.run()
     log = runner.log()
     runner.write_csv(os.path.join(args.out, "trial.csv"))
@@ -43,7 +46,7 @@ def main():
         err = np.abs(log["force_measured"][assist] - log["force_desired"][assist])
         print(f"assistance: mean |F - F_d| = {err.mean():.1f} N over {assist.sum()} periods")
     png = os.path.join(args.out, "trial.png")
-    dm.plotting.plot_trial(log, png, title="complete trial (simulated prototype)")
+    dm.plotting.plot_trial(log, png, title=f"complete trial (simulated robot {robot.name})")
     print(f"wrote {png}")
 
 

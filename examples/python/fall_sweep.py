@@ -5,7 +5,10 @@ x = v^2 / (2 a) (paper Table "fall": detection at 0.90 m/s).
 Each point is a whole simulated fall (C++, GIL released): the legs give way, the controller
 detects the fall, brakes with tau_B = (r/R2) m (g + a_d) plus EM2 and EM1, and stops the body.
 
-    python3 examples/python/fall_sweep.py [--fast] [--out DIR]
+On another robot (--robot FILE) the controller, the plant and the brake calibration are the
+file's; the masses stay the paper's (a mass beyond the robot's brake is refused, no point).
+
+    python3 examples/python/fall_sweep.py [--fast] [--out DIR] [--robot FILE]
 """
 import os
 
@@ -15,13 +18,13 @@ import dualmotor as dm
 from _common import parse_args, pyplot
 
 
-def stopping_distance(scenario, mass, a_d, ident):
+def stopping_distance(scenario, mass, a_d, ident, robot):
     s = dm.Scenario.from_dict(scenario.to_dict())
     s.patient.mass = mass
     s.controller.fall_deceleration = a_d
     # The controller with the brake calibration identified on the simulated plant.
-    lift = dm.lift_config_for(s, ident)
-    log = dm.run_scenario(s, lift_config=lift)
+    lift = dm.lift_config_for(s, ident, robot=robot)
+    log = dm.run_scenario(s, lift_config=lift, robot=robot)  # the plant: robot.sim
     arrest = log["mode"] == int(dm.Mode.FALL_ARREST)
     if not arrest.any():
         return np.nan, np.nan
@@ -44,14 +47,14 @@ def main():
     last = scenario.phases[-1]
     last.duration = scenario.sim.duration - scenario.fall_time()
     scenario.phases = scenario.phases[:-1] + [last]
-    ident = dm.prototype_identification()
+    ident = dm.robot_identification(args.robot)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     print(f"{'mass [kg]':>9} {'a_d':>5} {'x [m]':>7} {'theory':>7}")
     for m in masses:
         xs = []
         for a in decels:
-            x, v = stopping_distance(scenario, m, a, ident)
+            x, v = stopping_distance(scenario, m, a, ident, args.robot)
             xs.append(x)
             print(f"{m:9.0f} {a:5.1f} {x:7.3f} {dm.fall_stopping_distance(0.9, a):7.3f}")
         ax.plot(decels, xs, "o-", label=f"{m:.0f} kg (simulated)")

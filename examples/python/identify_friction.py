@@ -7,7 +7,10 @@ not the tanh model): EM2 holds constant output speeds under a constant strap loa
 torque minus the load's share is the friction. `fit_tanh_friction` (least squares) gives b, c, d;
 the fitted model then replaces the preset in ForceControlConfig.friction.
 
-    python3 examples/python/identify_friction.py [--fast] [--out DIR]
+On another robot (--robot FILE) the sweep runs on the file's simulated plant, at the output
+speeds its HS line reaches (below 90 % of its loaded speed, as the CLI's identification).
+
+    python3 examples/python/identify_friction.py [--fast] [--out DIR] [--robot FILE]
 """
 import os
 
@@ -19,12 +22,23 @@ from _common import parse_args, pyplot
 
 def main():
     args = parse_args(__doc__.splitlines()[0])
+    robot = args.robot
+    params = robot.lift.actuator
     opts = dm.FrictionSweepOptions()
     if args.fast:
         opts.speeds = [0.01, 0.05, 0.15, 0.3]
         opts.loads = [100.0, 250.0]
         opts.settle, opts.average = 0.3, 0.2
-    sweep = dm.identify_friction(dm.prototype_sim_config(1), opts)
+    proto = dm.prototype_robot()
+    proto.name, proto.notes = robot.name, robot.notes
+    if robot != proto:  # another robot: the sweep the CLI's identification runs on it
+        # The offset runs at the EM1 speed controller (c) runs at, on this actuator, and only
+        # output speeds its HS line reaches.
+        opts.em1_offset = dm.ForceControlConfig.preset(dm.ForceAlgorithm.FRICTION_COMP_OFFSET,
+                                                       params).em1_offset_speed
+        v_hs = 0.9 * dm.capabilities(params).hs_nominal_speed
+        opts.speeds = [v for v in opts.speeds if v <= v_hs]
+    sweep = dm.identify_friction(robot.sim, opts)
     pts = [p for p in sweep.points if not p.offset]
     w2 = np.array([p.w2 for p in pts])
     load = np.array([p.load for p in pts])
@@ -38,8 +52,7 @@ def main():
           f"c = {f.c:.3g} +- {fit.std_error_c:.1g} N m, d = {f.d:.3g} +- {fit.std_error_d:.1g} "
           f"N m/N, rms residual {fit.rms_residual:.2g} N m")
 
-    # Use the fit: controller b with the identified friction model.
-    params = dm.prototype_params()
+    # Use the fit: controller b (the robot's actuator) with the identified friction model.
     cfg = dm.ForceControlConfig.preset(dm.ForceAlgorithm.FRICTION_COMP, params)
     cfg.friction = f
     ctrl = dm.ForceController(cfg, params)

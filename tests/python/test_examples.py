@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""The examples run in fast mode and write their figures."""
+"""The examples run in fast mode and write their figures, on the prototype and on
+robots/alt_333_16.json (--robot)."""
 import os
 import subprocess
 import sys
@@ -16,15 +17,19 @@ EXAMPLES = {
 }
 
 
+@pytest.mark.parametrize("robot", [None, "alt_333_16"])
 @pytest.mark.parametrize("script, figure", sorted(EXAMPLES.items()))
-def test_example_runs_fast(script, figure, tmp_path):
+def test_example_runs_fast(script, figure, robot, tmp_path):
     env = dict(os.environ, DUALMOTOR_FAST="1", MPLBACKEND="Agg")
     import dualmotor
 
     pkg = str(Path(dualmotor.__file__).resolve().parents[1])
     env["PYTHONPATH"] = os.pathsep.join([pkg, env.get("PYTHONPATH", "")])
-    p = subprocess.run([sys.executable, str(ROOT / "examples" / "python" / script), "--out",
-                        str(tmp_path)], capture_output=True, text=True, env=env, timeout=120)
+    args = ["--out", str(tmp_path)]
+    if robot:  # the same example on another robot file (--robot; default: the prototype)
+        args += ["--robot", str(ROOT / "robots" / (robot + ".json"))]
+    p = subprocess.run([sys.executable, str(ROOT / "examples" / "python" / script)] + args,
+                       capture_output=True, text=True, env=env, timeout=120)
     assert p.returncode == 0, p.stdout + p.stderr
     out = tmp_path / figure
     assert out.is_file() and out.stat().st_size > 10000, p.stdout

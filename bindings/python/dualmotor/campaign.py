@@ -24,8 +24,14 @@ Example::
     for row in campaign.summarize(recs):
         print(row)
 
-Command line: ``python3 -m dualmotor.campaign --out DIR [--scheduler ADDRESS] ...``
-(docs/campaign.md).
+Another robot: ``CampaignSpec(samples=400, robot="robots/alt_333_16.json")`` (a path or a
+``dualmotor.Robot``; default: the built-in prototype). The robot travels to the workers as its
+JSON text inside the options (the workers need no file) and, unless it is the prototype, is
+part of the manifest's options, as with ``dualmotor campaign --robot FILE``: a directory is
+resumed only with the same robot.
+
+Command line: ``python3 -m dualmotor.campaign --out DIR [--robot FILE] [--scheduler ADDRESS]
+...`` (docs/campaign.md).
 """
 from __future__ import annotations
 
@@ -48,6 +54,33 @@ LAW_CODES = {"paper": 0, "planner": 1}
 DETECTOR_CODES = {"paper_speed": 0, "predictive": 1}
 FALL_TYPES = ("legs give way", "free fall", "stumble")
 NORMAL_TYPES = ("sit-down", "stand-up", "walking", "recovered stumble")
+
+
+def _load_robot(robot) -> "_dm.Robot":
+    # A path (str or os.PathLike), a Robot, or None (the built-in prototype).
+    if robot is None:
+        return _dm.prototype_robot()
+    if isinstance(robot, _dm.Robot):
+        return _dm.Robot.from_json(robot.to_json(), "robot")  # a validated copy
+    if isinstance(robot, (str, os.PathLike)):
+        return _dm.load_robot(os.fspath(robot))  # ValueError naming the file and the field
+    raise ValueError(f"robot must be a robot file's path or a dualmotor.Robot, not "
+                     f"{type(robot).__name__}")
+
+
+def _is_prototype(robot: "_dm.Robot") -> bool:
+    # The prototype's mechanics under any name (the CLI's rule for the manifest).
+    proto = _dm.prototype_robot()
+    proto.name, proto.notes = robot.name, robot.notes
+    return robot == proto
+
+
+def _wire(options: dict) -> dict:
+    # The options as the C++ runner takes them: a Robot becomes its JSON text.
+    out = dict(options)
+    if isinstance(out.get("robot"), _dm.Robot):
+        out["robot"] = out["robot"].to_json()
+    return out
 
 
 def arms_available() -> bool:
@@ -77,6 +110,11 @@ class CampaignSpec:
         ``debounce`` [s], ``load_cell_noise`` [N], ``mass_error`` (weighing error, entered /
         true - 1); ``load_cell_fast_fraction``,
         ``encoder_fast_fraction``.
+    robot : str, os.PathLike or dualmotor.Robot, optional
+        The nominal robot the hardware is sampled around (its ``sim`` section is the true
+        plant, its ``lift`` section the controller, identified on its own plant once per
+        worker process): a robot file (``robots/*.json``) or a Robot; default: the built-in
+        prototype. ValueError naming the file and the JSON path when it does not load.
     """
 
     samples: int = 200
@@ -86,9 +124,11 @@ class CampaignSpec:
     laws: Optional[Sequence[str]] = None
     detectors: Optional[Sequence[str]] = None
     options: Dict[str, object]
+    robot: "_dm.Robot"
+    robot_json: Optional[str]
 
     def __init__(self, samples=200, normal_samples=None, chunk=64, sets=("falls", "normal"),
-                 laws=None, detectors=None, **options):
+                 laws=None, detectors=None, robot=None, **options):
         self.samples = int(samples)
         self.normal_samples = None if normal_samples is None else int(normal_samples)
         self.chunk = int(chunk)
@@ -96,6 +136,9 @@ class CampaignSpec:
         self.laws = None if laws is None else tuple(laws)
         self.detectors = None if detectors is None else tuple(detectors)
         self.options = dict(options)
+        self.robot = _load_robot(robot)
+        # None for the prototype: its options stay those of earlier prototype campaigns.
+        self.robot_json = None if _is_prototype(self.robot) else self.robot.to_json()
         self.validate()
 
     def validate(self) -> None:
@@ -113,7 +156,7 @@ class CampaignSpec:
             if key in self.options:
                 raise ValueError(f"option '{key}' is per arm: use sets=, laws=, detectors=")
         for law, det in self.arm_pairs():
-            _dm._campaign_options(dict(self.options, law=law, detector=det))  # ValueError
+            _dm._campaign_options(self.run_options(law=law, detector=det))  # ValueError
 
     def arm_pairs(self) -> List[Tuple[str, str]]:
         full = arms_available()
@@ -122,9 +165,21 @@ class CampaignSpec:
             ("paper_speed", "predictive") if full else ("paper_speed",))
         return [(law, det) for law in laws for det in dets]
 
+    def run_options(self, **arm) -> dict:
+        """The options a chunk runs with (`arm`: set, law, detector): the spec's options plus
+        ``robot``, the robot's JSON text, unless it is the prototype."""
+        out = dict(self.options, **arm)
+        if self.robot_json is not None:
+            out["robot"] = self.robot_json
+        return out
+
     def canonical_options(self) -> dict:
-        """The record-defining options as the manifest stores them (same as the C++ CLI's)."""
-        return json.loads(_dm._campaign_options(dict(self.options)))
+        """The record-defining options as the manifest stores them (same as the C++ CLI's):
+        with ``robot`` (the robot file as JSON) unless the robot is the prototype."""
+        out = json.loads(_dm._campaign_options(dict(self.options)))
+        if self.robot_json is not None:
+            out["robot"] = json.loads(self.robot_json)
+        return out
 
     def chunks(self) -> List[dict]:
         """Every chunk of every arm: name, set, law, detector, start, count."""
@@ -139,8 +194,9 @@ class CampaignSpec:
 
 
 def run_chunk(options: dict, start: int, count: int, threads: int = 1) -> np.ndarray:
-    """Runs one chunk (C++, without the GIL) and returns its records as a structured array."""
-    cols = _dm._campaign_run(dict(options), int(start), int(count), int(threads))
+    """Runs one chunk (C++, without the GIL) and returns its records as a structured array.
+    ``options["robot"]``: a Robot or its JSON text (default: the prototype)."""
+    cols = _dm._campaign_run(_wire(options), int(start), int(count), int(threads))
     rec = np.empty(count, dtype=DTYPE)
     for c in COLUMNS:
         rec[c] = cols[c]
@@ -149,7 +205,7 @@ def run_chunk(options: dict, start: int, count: int, threads: int = 1) -> np.nda
 
 def run_samples(options: dict, samples: dict, threads: int = 1) -> np.ndarray:
     """Runs explicit samples (a dict of sample columns, e.g. :func:`samples` edited)."""
-    cols = _dm._campaign_run_samples(dict(options), samples, int(threads))
+    cols = _dm._campaign_run_samples(_wire(options), samples, int(threads))
     rec = np.empty(len(cols["index"]), dtype=DTYPE)
     for c in COLUMNS:
         rec[c] = cols[c]
@@ -158,7 +214,7 @@ def run_samples(options: dict, samples: dict, threads: int = 1) -> np.ndarray:
 
 def samples(options: dict, start: int, count: int) -> dict:
     """The sampled inputs (dict of columns) of samples [start, start + count) of an arm."""
-    return _dm._campaign_samples(dict(options), int(start), int(count))
+    return _dm._campaign_samples(_wire(options), int(start), int(count))
 
 
 # ---- the result directory ----
@@ -178,6 +234,14 @@ def _read_manifest(out_dir: str, spec: CampaignSpec) -> dict:
     if os.path.exists(path):
         with open(path, encoding="utf-8") as fh:
             man = json.load(fh)
+        theirs = man.get("options") or {}
+        if theirs.get("robot") != options.get("robot"):
+            def name(r):
+                return "the built-in prototype" if r is None else f"robot '{r.get('name')}'"
+            where = _first_difference(theirs.get("robot") or {}, options.get("robot") or {})
+            raise ValueError(f"{out_dir} holds a campaign of {name(theirs.get('robot'))}, not of "
+                             f"{name(options.get('robot'))} (the robots differ at {where}); use "
+                             "another directory")
         if man.get("options") != options or man.get("chunk_size") != spec.chunk:
             raise ValueError(f"{out_dir} holds a campaign with other options or chunk size "
                              f"({man.get('options')}, chunk {man.get('chunk_size')}); "
@@ -185,6 +249,19 @@ def _read_manifest(out_dir: str, spec: CampaignSpec) -> dict:
         return man
     return {"schema": SCHEMA, "options": options, "chunk_size": spec.chunk, "columns": COLUMNS,
             "chunks": {}}
+
+
+def _first_difference(a: dict, b: dict, path: str = "") -> str:
+    # The JSON path of the first field that differs between two robot files.
+    for k in list(a) + [k for k in b if k not in a]:
+        p = f"{path}.{k}" if path else k
+        if k not in a or k not in b:
+            return p
+        if a[k] != b[k]:
+            if isinstance(a[k], dict) and isinstance(b[k], dict):
+                return _first_difference(a[k], b[k], p)
+            return p
+    return path or "the top level"
 
 
 def _finished(out_dir: str, man: dict, chunk: dict) -> bool:
@@ -277,10 +354,9 @@ def run(spec: CampaignSpec, out_dir: str, scheduler: Optional[str] = None,
         if resumed and progress:
             print(f"campaign: resuming, {resumed} of {len(chunks)} chunks already done",
                   file=sys.stderr)
-        base = spec.options
         futures = {}
         for c in todo:
-            opts = dict(base, set=c["set"], law=c["law"], detector=c["detector"])
+            opts = spec.run_options(set=c["set"], law=c["law"], detector=c["detector"])
             f = client.submit(_task, opts, c["start"], c["count"], key=f"campaign-{c['name']}",
                               pure=False)
             futures[f] = c
@@ -312,7 +388,7 @@ def run_local(spec: CampaignSpec, out_dir: str, threads: int = 0, progress: bool
     bar = _Progress(sum(c["count"] for c in todo), progress)
     t0 = time.monotonic()
     for c in todo:
-        opts = dict(spec.options, set=c["set"], law=c["law"], detector=c["detector"])
+        opts = spec.run_options(set=c["set"], law=c["law"], detector=c["detector"])
         _save_chunk(out_dir, man, c, run_chunk(opts, c["start"], c["count"], threads))
         bar(c["count"])
     return {"runs": sum(c["count"] for c in chunks), "runs_computed": sum(c["count"] for c in todo),
@@ -414,10 +490,12 @@ def summarize(rec: np.ndarray, budget: float = 0.40) -> List[dict]:
 
 
 def plot_boundary(rec: np.ndarray, path: str, budget: float = 0.40, bins: Tuple[int, int] = (8, 8),
-                  theory: bool = True) -> None:
+                  theory: bool = True, robot=None) -> None:
     """The failure boundary: share of falls kept within the budget over (servo delay, mass),
     one panel per arm, with the 50 % contour and (theory) the planner model's largest
-    arrestable mass at <= 2 m/s^2 for a 0.90 m/s and a 0.45 m/s detection."""
+    arrestable mass at <= 2 m/s^2 for a 0.90 m/s and a 0.45 m/s detection, on `robot` (a
+    path or a Robot, the campaign's; default: the prototype)."""
+    model = None if robot is None else _load_robot(robot)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -449,7 +527,7 @@ def plot_boundary(rec: np.ndarray, path: str, budget: float = 0.40, bins: Tuple[
             dd = np.linspace(d_edges[0], d_edges[-1], 40)
             for v, lost, style, lab in ((0.90, 0.041, "--", "model: 0.90 m/s detection"),
                                         (0.45, 0.010, ":", "model: 0.45 m/s detection")):
-                mm = [_dm._campaign_boundary_mass(d, v, lost, 2.0, budget) for d in dd]
+                mm = [_dm._campaign_boundary_mass(d, v, lost, 2.0, budget, model) for d in dd]
                 ax.plot(1000 * dd, mm, style, color="navy", lw=1.5, label=lab)
         ax.set_ylim(m_edges[0], m_edges[-1])
         ax.set_xlabel("servo delay [ms]")
@@ -504,6 +582,7 @@ def main(argv: Optional[Iterable[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="python3 -m dualmotor.campaign",
                                 description="Monte-Carlo fall-safety campaign on Dask distributed")
     p.add_argument("--out", required=True, help="result directory (resumes when it exists)")
+    p.add_argument("--robot", help="robot description file (default: the built-in prototype)")
     p.add_argument("--scheduler", help="scheduler address (default: a LocalCluster here)")
     p.add_argument("--workers", type=int, help="LocalCluster workers (default: core count)")
     p.add_argument("--no-dask", action="store_true", help="run locally without Dask")
@@ -530,15 +609,17 @@ def main(argv: Optional[Iterable[str]] = None) -> int:
                             sets=a.set.split(","),
                             laws=None if a.law == "all" else a.law.split(","),
                             detectors=None if a.detector == "all" else a.detector.split(","),
-                            **opts)
+                            robot=a.robot, **opts)
+        if a.no_dask:
+            info = run_local(spec, a.out, progress=not a.quiet)
+        else:
+            info = run(spec, a.out, scheduler=a.scheduler, n_workers=a.workers,
+                       progress=not a.quiet)
     except ValueError as e:
         print(f"dualmotor.campaign: {e}", file=sys.stderr)
         return 2
-    if a.no_dask:
-        info = run_local(spec, a.out, progress=not a.quiet)
-    else:
-        info = run(spec, a.out, scheduler=a.scheduler, n_workers=a.workers, progress=not a.quiet)
-    out = {"run": info, "summary": summarize(load(a.out), spec.options.get("budget", 0.40))}
+    out = {"run": info, "robot": spec.robot.name,
+           "summary": summarize(load(a.out), spec.options.get("budget", 0.40))}
     print(json.dumps(out, indent=1))
     return 0
 

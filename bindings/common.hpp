@@ -119,6 +119,51 @@ struct is_vector_of_fields : std::false_type {};
 template <typename E, typename A>
 struct is_vector_of_fields<std::vector<E, A>> : std::bool_constant<has_fields_v<E>> {};
 
+/// "doc [unit]", the docstring of a field-list entry; it lives as long as the module (pybind11
+/// keeps the pointer).
+inline const char* field_docstring(const char* doc, const char* unit) {
+  static std::deque<std::string> store;
+  store.push_back(std::string(doc) + " [" + unit + "]");
+  return store.back().c_str();
+}
+
+/// Binds every entry of T's field list (dualmotor/core/fields.hpp) as a read-only attribute of
+/// `cls` (docstring "doc [unit]"), in its order, and adds `to_dict()` (enums by name) and, when
+/// `repr` is true, a `__repr__` listing every field. For computed results that Python reads but
+/// does not build (Capabilities, Kinematics, Transition).
+template <typename T>
+py::class_<T>& readonly_fields(py::class_<T>& cls, bool repr = true) {
+  auto names = std::make_shared<std::vector<std::string>>();
+  T::visit_fields([&](const char* name, auto member, const char* unit, const char* doc) {
+    cls.def_readonly(name, member, field_docstring(doc, unit));
+    names->emplace_back(name);
+  });
+  auto plain = [](const py::object& v) -> py::object {
+    if (py::hasattr(v, "name") && py::hasattr(v.get_type(), "__members__")) return v.attr("name");
+    return v;
+  };
+  cls.def(
+      "to_dict",
+      [names, plain](const py::object& self) {
+        py::dict d;
+        for (const auto& f : *names) d[f.c_str()] = plain(self.attr(f.c_str()));
+        return d;
+      },
+      "The fields as a dict of plain Python values (enums by name).");
+  if (repr) {
+    const std::string cname = py::str(cls.attr("__name__"));
+    cls.def("__repr__", [names, cname](const py::object& self) {
+      std::string s = cname + "(";
+      for (std::size_t i = 0; i < names->size(); ++i) {
+        const std::string& f = (*names)[i];
+        s += (i == 0 ? "" : ", ") + f + "=" + py::repr(self.attr(f.c_str())).cast<std::string>();
+      }
+      return s + ")";
+    });
+  }
+  return cls;
+}
+
 /// Binds a plain struct T: fields with docs, keyword constructor (unknown names raise
 /// TypeError), __repr__, __eq__, to_dict/from_dict (nested structs become nested dicts),
 /// pickling through the dict.
@@ -225,9 +270,7 @@ class StructBinder {
  private:
   // Docstrings built from the field lists live as long as the module (pybind11 keeps pointers).
   static const char* field_doc(const char* doc, const char* unit) {
-    static std::deque<std::string> store;
-    store.push_back(std::string(doc) + " [" + unit + "]");
-    return store.back().c_str();
+    return field_docstring(doc, unit);
   }
 
   using ElementTypes = std::map<std::string, std::function<py::object(const py::handle&)>>;

@@ -438,15 +438,11 @@ void bind_fsm(py::module_& m) {
       .value("UNLOADING_IN_RANGE", Guard::kUnloadingInRange)
       .value("MASS_IN_RANGE", Guard::kMassInRange)
       .value("FAULT_CLEARED", Guard::kFaultCleared);
-  py::class_<Transition>(m, "Transition", "One row of the FSM table.")
-      .def_readonly("from_mode", &Transition::from, "Mode the row applies to")
-      .def_readonly("event", &Transition::event, "Event")
-      .def_readonly("guard", &Transition::guard, "Guard")
-      .def_readonly("to_mode", &Transition::to, "Mode after")
-      .def("__repr__", [](const Transition& t) {
-        return std::string("Transition(") + to_string(t.from) + " --" + to_string(t.event) + " [" +
-               to_string(t.guard) + "]--> " + to_string(t.to) + ")";
-      });
+  py::class_<Transition> transition(m, "Transition", "One row of the FSM table.");
+  readonly_fields(transition, /*repr=*/false).def("__repr__", [](const Transition& t) {
+    return std::string("Transition(") + to_string(t.from) + " --" + to_string(t.event) + " [" +
+           to_string(t.guard) + "]--> " + to_string(t.to) + ")";
+  });
   m.def(
       "transitions",
       []() { return std::vector<Transition>(std::begin(kTransitions), std::end(kTransitions)); },

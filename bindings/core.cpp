@@ -52,17 +52,17 @@ void bind_core(py::module_& m) {
   m.def("prototype_params", &prototype_params<S>,
         "The paper's prototype parameter set (docs/assumptions.md explains assumed values).");
 
-  py::class_<Kinematics<S>>(m, "Kinematics",
-                            "Differential kinematics v0/r = w1/R1 + w2/R2 and static forces.\n\n"
-                            "Functions accept numpy arrays (vectorised).")
+  py::class_<Kinematics<S>> kinematics(
+      m, "Kinematics",
+      "Differential kinematics v0/r = w1/R1 + w2/R2 and static forces.\n\n"
+      "Functions accept numpy arrays (vectorised).");
+  readonly_fields(kinematics, /*repr=*/false);
+  kinematics
       .def(py::init([](const ActuatorParams<S>& p) {
              throw_if_invalid(p.validate());
              return Kinematics<S>(p);
            }),
            py::arg("params"))
-      .def_readonly("R1", &Kinematics<S>::R1, "Total ratio EM1 -> drum [-]")
-      .def_readonly("R2", &Kinematics<S>::R2, "Total ratio EM2 -> drum [-]")
-      .def_readonly("r", &Kinematics<S>::r, "Drum radius [m]")
       .def(
           "output_speed",
           [](const Kinematics<S>& k, py::array_t<S> w1, py::array_t<S> w2) {
@@ -132,22 +132,8 @@ void bind_core(py::module_& m) {
       .def("hf_mass", &Dynamics<S>::hf_mass, "m + I1 R1^2/r^2 [kg]")
       .def("hs_mass", &Dynamics<S>::hs_mass, "m + I2 R2^2/r^2 [kg]");
 
-  py::class_<Capabilities<S>>(m, "Capabilities", "What the actuator can do (SI units).")
-      .def_readonly("hf_max_force", &Capabilities<S>::hf_max_force, "[N]")
-      .def_readonly("hf_continuous_force", &Capabilities<S>::hf_continuous_force, "[N]")
-      .def_readonly("hf_loaded_speed", &Capabilities<S>::hf_loaded_speed, "[m/s]")
-      .def_readonly("hf_no_load_speed", &Capabilities<S>::hf_no_load_speed, "[m/s]")
-      .def_readonly("hf_reflected_inertia", &Capabilities<S>::hf_reflected_inertia, "[kg]")
-      .def_readonly("hs_nominal_force", &Capabilities<S>::hs_nominal_force, "[N]")
-      .def_readonly("hs_peak_force", &Capabilities<S>::hs_peak_force, "[N]")
-      .def_readonly("hs_nominal_speed", &Capabilities<S>::hs_nominal_speed, "[m/s]")
-      .def_readonly("hs_peak_speed", &Capabilities<S>::hs_peak_speed, "[m/s]")
-      .def_readonly("hs_reflected_inertia", &Capabilities<S>::hs_reflected_inertia, "[kg]")
-      .def_readonly("brake_max_force", &Capabilities<S>::brake_max_force, "[N]")
-      .def("__repr__", [](const Capabilities<S>& c) {
-        return "Capabilities(hf_max_force=" + std::to_string(c.hf_max_force) +
-               " N, hs_nominal_force=" + std::to_string(c.hs_nominal_force) + " N, ...)";
-      });
+  py::class_<Capabilities<S>> caps(m, "Capabilities", "What the actuator can do (SI units).");
+  readonly_fields(caps);
   m.def(
       "capabilities",
       [](const ActuatorParams<S>& p) {

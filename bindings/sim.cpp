@@ -7,6 +7,7 @@
 #include <dualmotor/sim/sim.hpp>
 #include <memory>
 #include <optional>
+#include <tuple>
 
 #include "common.hpp"
 #include "dualmotor_sim/experiments.hpp"
@@ -191,6 +192,10 @@ void bind_config(py::module_& m) {
   StructBinder<PatientConfig>(m, "PatientConfig", "The simulated body on the strap.")
       .fields()
       .finish();
+  StructBinder<HoldingBrakeConfig>(m, "HoldingBrakeConfig",
+                                   "EM1's spring-applied holding brake (optional).")
+      .fields()
+      .finish();
   StructBinder<PlantConfig> plant(m, "PlantConfig", "The simulated mechanics.");
   // The trajectory is the scenario's, not the robot's: it is not in PlantConfig's field list
   // (robot files never carry it), so it is the one member bound here by hand.
@@ -347,6 +352,19 @@ void bind_actuator_sim(py::module_& m) {
         return "Recorder(rows=" + std::to_string(r.rows()) +
                ", columns=" + std::to_string(r.columns()) + ")";
       });
+  m.def(
+      "log_columns",
+      []() {
+        std::vector<std::tuple<std::string, std::string, std::string>> out;
+        auto add = [&out](std::size_t, const char* name, const char* unit, const char* doc,
+                          const auto&) { out.emplace_back(name, unit, doc); };
+        visit_recorder_columns<S>(add);
+        visit_runner_columns<S>(add);
+        return out;
+      },
+      "Every column of a scenario run's log (run_scenario, the CLI's CSV), in order, as "
+      "(name, unit, meaning) tuples: the recorder's fixed columns, then the runner's "
+      "(docs/csv_columns.md). The same lists name and fill the columns.");
 }
 
 void bind_scenarios(py::module_& m) {
@@ -376,20 +394,21 @@ void bind_scenarios(py::module_& m) {
       .finish();
   StructBinder<SimSpec>(m, "SimSpec", "Rates, length and seed.").fields().finish();
 
-  py::class_<Scenario>(
+  py::class_<Scenario> scenario(
       m, "Scenario",
       "A scenario as data (the JSON schema of examples/scenarios, docs/scenarios.md). "
-      "to_dict()/from_dict() use the file format; load with load_scenario/builtin_scenario.")
-      .def(py::init<>())
+      "to_dict()/from_dict() use the file format; load with load_scenario/builtin_scenario.");
+  // patient, controller, sim: the sections' list (the same as the JSON file's).
+  Scenario::visit_sections([&scenario](const char* name, auto member, const char* doc) {
+    scenario.def_readwrite(name, member, doc);
+  });
+  scenario.def(py::init<>())
       .def_property(
           "name", [](const Scenario& s) { return fixed_text(s.name.data()); },
           [](Scenario& s, const std::string& v) { s.set_name(v.c_str()); }, "Identifier")
       .def_property(
           "description", [](const Scenario& s) { return fixed_text(s.description.data()); },
           [](Scenario& s, const std::string& v) { s.set_description(v.c_str()); }, "Text")
-      .def_readwrite("patient", &Scenario::patient, "PatientSpec")
-      .def_readwrite("controller", &Scenario::controller, "ControllerSpec")
-      .def_readwrite("sim", &Scenario::sim, "SimSpec")
       .def_property(
           "phases",
           [](const Scenario& s) {

@@ -9,6 +9,7 @@
 
 #include "dualmotor/control/filters.hpp"
 #include "dualmotor/control/lift_controller.hpp"
+#include "dualmotor/core/capabilities.hpp"
 #include "dualmotor/core/dynamics.hpp"
 #include "dualmotor/core/fields.hpp"
 #include "dualmotor_sim/campaign.hpp"
@@ -311,6 +312,8 @@ TEST_CASE("every data member of every bound struct is in its field list", "[robo
   DM_CHECK_FIELDS(SafetyFault);
   DM_CHECK_FIELDS(OperatorInput<S>);
   DM_CHECK_FIELDS(LiftStatus<S>);
+  DM_CHECK_FIELDS(Capabilities<S>);
+  DM_CHECK_FIELDS(Transition);  // Kinematics (not an aggregate): tests/python/test_robot_io.py
   // Scenarios, identification and experiments (bindings).
   DM_CHECK_FIELDS(Phase);
   DM_CHECK_FIELDS(OperatorEvent);

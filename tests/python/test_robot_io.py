@@ -171,3 +171,113 @@ def test_every_field_of_every_bound_struct_is_reachable_from_python(cls):
     assert repr(pickle.loads(pickle.dumps(obj))) == repr(obj)
     if changed:
         assert repr(obj) != repr(cls())
+
+
+# ---- read-only results, scenario sections and log columns: the same field lists --------------
+READONLY = {
+    "Capabilities": {"hf_max_force", "hf_continuous_force", "hf_loaded_speed", "hf_no_load_speed",
+                     "hf_reflected_inertia", "hs_nominal_force", "hs_peak_force",
+                     "hs_nominal_speed", "hs_peak_speed", "hs_reflected_inertia",
+                     "brake_max_force"},
+    "Kinematics": {"R1", "R2", "r"},
+    "Transition": {"from_mode", "event", "guard", "to_mode"},
+}
+
+
+def _readonly_instances():
+    p = dm.prototype_params()
+    return {"Capabilities": dm.capabilities(p), "Kinematics": dm.Kinematics(p),
+            "Transition": dm.transitions()[3]}
+
+
+@pytest.mark.parametrize("name", sorted(READONLY))
+def test_every_field_of_the_read_only_structs_is_reachable_from_python(name):
+    obj = _readonly_instances()[name]
+    cls = type(obj)
+    d = obj.to_dict()
+    assert set(d) == READONLY[name]  # the names written here by hand, an independent list
+    for f, v in d.items():
+        prop = cls.__dict__[f]
+        assert isinstance(prop, property), f"{name}.{f}"
+        assert re.search(r"\[[^\]]+\]$", prop.__doc__ or ""), f"{name}.{f}: no unit"
+        got = getattr(obj, f)
+        assert (got.name if hasattr(type(got), "__members__") else got) == v
+        with pytest.raises(AttributeError):
+            setattr(obj, f, got)  # computed results: read-only
+
+
+def test_read_only_values_are_the_closed_forms():
+    p = dm.prototype_params()
+    k = dm.Kinematics(p)
+    assert (k.R1, k.R2, k.r) == (p.R1, p.R2, p.r)
+    c = dm.capabilities(p)
+    assert c.brake_max_force == pytest.approx(p.R2 * p.brake.max_torque / p.r, rel=1e-12)
+    assert c.hs_reflected_inertia == pytest.approx(p.em2.inertia * p.R2 ** 2 / p.r ** 2,
+                                                   rel=1e-12)
+    assert c.hf_reflected_inertia == pytest.approx(p.em1.inertia * p.R1 ** 2 / p.r ** 2,
+                                                   rel=1e-12)
+    t = dm.transitions()[3]  # Transfer --switch_to_assistance [assistance_allowed]--> Assistance
+    assert t.to_dict() == {"from_mode": "TRANSFER", "event": "SWITCH_TO_ASSISTANCE",
+                           "guard": "ASSISTANCE_ALLOWED", "to_mode": "ASSISTANCE"}
+    assert "Capabilities(hf_max_force=" in repr(c)
+
+
+def _changed(v, k):
+    if isinstance(v, bool):
+        return not v
+    if isinstance(v, int) and not hasattr(type(v), "__members__"):
+        return v + k + 1
+    if isinstance(v, float):
+        return v * 2.0 if v else 0.5  # exact in binary
+    return None
+
+
+def test_every_scenario_section_field_set_in_python_reaches_the_json_file_and_back():
+    base = dm.builtin_scenario("complete_trial")
+    read_back = 0
+    total = 0
+    for section in ("patient", "controller", "sim"):
+        for k, (name, value) in enumerate(getattr(base, section).to_dict().items()):
+            total += 1
+            s = dm.Scenario.from_json(base.to_json())
+            sec = getattr(s, section)
+            if name == "algorithm":
+                new = dm.ForceAlgorithm.PID if sec.algorithm != dm.ForceAlgorithm.PID \
+                    else dm.ForceAlgorithm.OPEN_LOOP
+            else:
+                new = _changed(value, k)
+            setattr(sec, name, new)
+            setattr(s, section, sec)
+            doc = json.loads(s.to_json())  # written by C++ from the struct Python changed
+            assert name in doc[section], f"{section}.{name}"
+            if name == "algorithm":
+                want = "pid" if new == dm.ForceAlgorithm.PID else "open_loop"
+            else:
+                want = new
+            assert doc[section][name] == want, f"{section}.{name}"
+            try:
+                again = dm.Scenario.from_json(s.to_json())
+            except ValueError as e:  # an invalid changed value: refused naming the field
+                assert f"{section}.{name}" in str(e)
+                continue
+            read_back += 1
+            assert getattr(getattr(again, section), name) == new
+    assert read_back >= total - 1  # patient.hanging = True is invalid with phases
+
+
+def test_every_log_column_is_in_a_recorded_log():
+    cols = dm.log_columns()
+    names = [c[0] for c in cols]
+    assert len(names) == len(set(names)) > 30
+    for name, unit, doc in cols:
+        assert unit and doc, name
+    s = dm.builtin_scenario("complete_trial")
+    s.phases = []
+    s.events = []
+    s.sim.duration = 0.2
+    log = dm.run_scenario(s, lift_config=dm.LiftConfig.prototype())
+    assert list(log) == names  # every listed column, in order, and nothing else
+    assert all(len(v) == len(log["time"]) > 10 for v in log.values())
+    # plotting.py and the docs read these by name
+    for n in ("time", "mode", "force_true", "force_measured", "force_desired", "v_ref", "mass"):
+        assert n in names

@@ -392,6 +392,13 @@ TEST_CASE("03 load cell saturated: no upward motion, slow lowering only", "[faul
   r2.run_until(5.0);
   CHECK(r2.visited(Mode::kAssistance));
   conclude(d, r2.outcome());
+  // In Transfer a reading more than 1 % above the full scale is no saturated cell: force_high.
+  Rig<double> r3(s.scenario, s.lift, s.sim);
+  r3.tap().edit = [&](double t, Measurements<double>& m) {
+    if (t >= 4.0) m.force = 1.02 * full;
+  };
+  r3.run_until(4.1);
+  CHECK(r3.controller().status().fault.cause == FaultCause::kForceHigh);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -145,7 +145,8 @@ struct LiftConfig {
   /// The load cell's full scale [N]: a reading at or above it is saturated (the load is
   /// unknown). In Transfer upward motion is refused and lowering runs at
   /// saturated_speed_fraction x transfer_speed; elsewhere it is force_high (the safe state),
-  /// whether or not it exceeds the safety monitor's force limit.
+  /// whether or not it exceeds the safety monitor's force limit. A reading more than 1 %
+  /// above the full scale is force_high in every mode (no healthy cell reads it).
   S load_cell_full_scale = S(5000);
   S saturated_speed_fraction = S(0.25);  ///< lowering speed on a saturated reading, of
                                          ///< transfer_speed [-]
@@ -317,7 +318,7 @@ Validation LiftConfig<S>::validate() const noexcept {
   v.range("lift", "overload_factor", overload_factor, 1.0, 2.0, false, false,
           "x the rated load, in [1, 2]");
   v.range("lift", "saturated_speed_fraction", saturated_speed_fraction, 0.0, 1.0, true, false);
-  v.range("lift", "load_cell_full_scale", load_cell_full_scale, 1.0, 1e5, false, false);
+  v.range("lift", "load_cell_full_scale", load_cell_full_scale, 100.0, 1e5, false, false);
   if (!act_ok) return v;  // the cross-checks below compare with a valid actuator
 
   // Cross-checks: every coupling between the parts and the actuator.

@@ -487,10 +487,11 @@ class SafetyMonitor {
   /// Load-cell force limit [N].
   S force_limit() const noexcept { return force_max_; }
   /// The load cell's full scale `full_scale` [N] (set by the lift controller each period;
-  /// +inf, the default, when unknown) and whether a saturated reading (at or above it) is
-  /// `tolerated` this period (Transfer: the controller refuses upward motion and lowers
-  /// slowly). A saturated reading that is not tolerated is force_high even below
-  /// force_limit(); a tolerated one is never force_high. @rt_safe
+  /// +inf, the default, when unknown) and whether a saturated reading (within 1 % above it:
+  /// a cell at saturation reads its full scale) is `tolerated` this period (Transfer: the
+  /// controller refuses upward motion and lowers slowly). A tolerated saturated reading is
+  /// not force_high; any other reading at or above the full scale is, even below
+  /// force_limit() (more than 1 % above the full scale no healthy cell reads). @rt_safe
   void set_force_saturation(S full_scale, bool tolerated) noexcept {
     sat_scale_ = is_finite(full_scale) && full_scale > S(0) ? full_scale
                                                             : std::numeric_limits<S>::infinity();
@@ -572,7 +573,8 @@ class SafetyMonitor {
       return make(FaultCause::kForceLow, F::kForce, m.force, -cfg_.force_margin);
     }
     if (m.force >= sat_scale_) {
-      if (!sat_tolerated_) {
+      const bool at_scale = m.force <= sat_scale_ * S(1.01);
+      if (!(at_scale && sat_tolerated_)) {
         return make(FaultCause::kForceHigh, F::kForce, m.force,
                     force_max_ < sat_scale_ ? force_max_ : sat_scale_);
       }

@@ -51,7 +51,8 @@ def test_spec_takes_a_path_or_a_robot_and_carries_its_json_to_the_workers():
     opts = by_path.run_options(set="falls", law="paper", detector="paper_speed")
     assert isinstance(opts["robot"], str)  # JSON text: the workers need no file
     assert dm.Robot.from_json(opts["robot"]) == dm.load_robot(str(ALT))
-    assert by_path.canonical_options()["robot"] == json.loads(ALT.read_text())
+    # The manifest holds the robot as the CLI writes it (robot_to_json: every field).
+    assert by_path.canonical_options()["robot"] == json.loads(dm.load_robot(str(ALT)).to_json())
     # The prototype (built in, or its file under any name) adds nothing: the options stay
     # those of earlier prototype campaigns and of the CLI without --robot.
     for robot in (None, str(ROOT / "robots" / "prototype.json"), dm.prototype_robot()):

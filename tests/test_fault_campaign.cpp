@@ -630,6 +630,7 @@ TEST_CASE("10 fast sit-down at 0.5 m/s: no false fall", "[fault]") {
 // ---------------------------------------------------------------------------------------------
 TEST_CASE("17 brake servo stuck during a fall: escalation, EM2 and EM1 alone", "[fault]") {
   Setup s = setup("fall");
+  s.lift.arrest.brake_check = true;  // opt-in (off by default, see docs/reliability.md)
   FaultCase c{"17 brake servo stuck",
               "brake servo loses drive silently 0.1 s before the fall (stays open)",
               {}};
@@ -682,6 +683,7 @@ TEST_CASE("17 brake servo stuck during a fall: escalation, EM2 and EM1 alone", "
 TEST_CASE("18 brake servo slow (200 ms delay): the fall budget", "[fault]") {
   Setup s = setup("fall");
   s.sim.plant.brake.delay = 0.2;
+  s.lift.arrest.brake_check = true;  // opt-in (off by default, see docs/reliability.md)
   FaultCase c{"18 brake servo slow",
               "brake servo transport delay 200 ms (nominal 20 ms), same fall as case 09",
               {}};

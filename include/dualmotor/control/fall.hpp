@@ -290,8 +290,10 @@ struct FallArrestConfig {
   bool em2_feedforward = true;    ///< add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking
   /// Brake check: escalate when the brake's deceleration is missing (a stuck servo, a worn or
   /// wet pad). The check runs once, `brake_check_delay` after the servo estimate reached the
-  /// law's torque (the predicted engagement).
-  bool brake_check = true;
+  /// law's torque (the predicted engagement). Off by default: the fall campaign behind the
+  /// issue-14 figures ran without it, and an escalated arrest that comes to rest on the floor
+  /// does not yet end in a bounded EM2 torque (docs/reliability.md, case 17).
+  bool brake_check = false;
   S brake_check_delay = S(0.1);     ///< tolerance after the predicted engagement [s]
   S brake_check_fraction = S(0.3);  ///< share of the expected speed drop that must be seen [-]
   /// After an escalation, once at rest: EM2's torque ramps to 0 over this long to prove the

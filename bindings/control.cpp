@@ -613,7 +613,11 @@ void bind_lift(py::module_& m) {
       .value("ARREST_EM2", kSatArrestEm2)
       .value("JOG", kSatJog)
       .value("RECOVERY_SPEED", kSatRecoverySpeed)
-      .value("EM1_TORQUE", kSatEm1Torque);
+      .value("EM1_TORQUE", kSatEm1Torque)
+      .value("OVERLOAD", kSatOverload)
+      .value("TOP_LIMIT", kSatTopLimit)
+      .value("LOAD_CELL_SATURATED", kSatLoadCellSaturated)
+      .value("BRAKE_INEFFECTIVE", kSatBrakeIneffective);
   py::enum_<MassSource>(m, "MassSource", "Where the patient mass comes from.")
       .value("NONE", MassSource::kNone)
       .value("WEIGHED", MassSource::kWeighed)

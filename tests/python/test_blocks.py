@@ -256,3 +256,13 @@ def test_lift_controller_commands_stay_finite_and_limited_for_random_inputs():
             assert math.isfinite(v)
         assert abs(cmd.em2_torque) <= cfg.actuator.em2.peak_torque + 1e-12
         assert cfg.brake.angle_open - 1e-12 <= cmd.brake_angle <= cfg.brake.angle_max + 1e-12
+
+
+def test_saturation_flags_are_distinct_contiguous_bits():
+    # Every bit LiftStatus.saturation can carry is bound: the values are distinct single bits
+    # from bit 0 up to the highest one bound, with no bit skipped (a flag added in C++ and
+    # forgotten here leaves a gap or is missing at the top, next to the newest ones).
+    bits = sorted(int(v) for k, v in dm.SaturationFlag.__members__.items() if k != "NONE")
+    assert all(b > 0 and b & (b - 1) == 0 for b in bits)
+    assert bits == [1 << i for i in range(len(bits))]
+    assert int(dm.SaturationFlag.BRAKE_INEFFECTIVE) == bits[-1]

@@ -41,7 +41,11 @@ def test_edited_lift_number_without_restamp_is_value_error():
         node = edited["lift"]
         for k in path[:-1]:
             node = node[k]
-        node[path[-1]] = node[path[-1]] * 1.05 if node[path[-1]] != 0 else 0.5
+        v = node[path[-1]]
+        if isinstance(v, int):  # a count stays an integer (a fraction would be a type error)
+            node[path[-1]] = v + 1
+        else:
+            node[path[-1]] = v * 1.05 if v != 0 else 0.5
         edited_text = json.dumps(edited, indent=2)
         with pytest.raises(ValueError) as e:
             dm.Robot.from_json(edited_text, "edited.json")

@@ -7,6 +7,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common.hpp"
@@ -57,6 +58,24 @@ std::shared_ptr<const dsim::Robot> to_robot(const py::handle& v) {
   return std::make_shared<const dsim::Robot>(std::move(l.robot));
 }
 
+// Sets the option `k` of CampaignOptions' field list from `v` (a number, a bool or a
+// [min, max] pair, by the member's type); false when `k` is not in the list.
+bool set_listed_option(dsim::CampaignOptions& o, const std::string& k, const py::handle& v) {
+  bool found = false;
+  dsim::CampaignOptions::visit_fields([&](const char* name, auto member, const char*, const char*) {
+    if (found || k != name) return;
+    found = true;
+    auto& field = o.*member;
+    using T = std::decay_t<decltype(field)>;
+    if constexpr (std::is_same_v<T, dsim::Range>) {
+      field = to_range(k, v);
+    } else {
+      field = v.cast<T>();
+    }
+  });
+  return found;
+}
+
 // A dict of options -> CampaignOptions (ValueError naming an unknown key or a bad value).
 Options to_options(const py::dict& d) {
   Options out;
@@ -83,47 +102,7 @@ Options to_options(const py::dict& d) {
       if (!dsim::parse_campaign_detector(v.cast<std::string>(), o.detector)) {
         throw py::value_error("campaign option detector must be 'paper_speed' or 'predictive'");
       }
-    } else if (k == "physics_rate") {
-      o.physics_rate = v.cast<double>();
-    } else if (k == "control_rate") {
-      o.control_rate = v.cast<double>();
-    } else if (k == "a_d") {
-      o.a_d = v.cast<double>();
-    } else if (k == "max_force") {
-      o.max_force = v.cast<bool>();
-    } else if (k == "budget") {
-      o.budget = v.cast<double>();
-    } else if (k == "duration") {
-      o.duration = v.cast<double>();
-    } else if (k == "early_stop") {
-      o.early_stop = v.cast<bool>();
-    } else if (k == "informed_planner") {
-      o.informed_planner = v.cast<bool>();
-    } else if (k == "mass") {
-      o.mass = to_range(k, v);
-    } else if (k == "onset_height") {
-      o.onset_height = to_range(k, v);
-    } else if (k == "unloading") {
-      o.unloading = to_range(k, v);
-    } else if (k == "brake_scale") {
-      o.brake_scale = to_range(k, v);
-    } else if (k == "servo_delay") {
-      o.servo_delay = to_range(k, v);
-    } else if (k == "servo_rate") {
-      o.servo_rate = to_range(k, v);
-    } else if (k == "detect_scale") {
-      o.detect_scale = to_range(k, v);
-    } else if (k == "debounce") {
-      o.debounce = to_range(k, v);
-    } else if (k == "load_cell_noise") {
-      o.load_cell_noise = to_range(k, v);
-    } else if (k == "mass_error") {
-      o.mass_error = to_range(k, v);
-    } else if (k == "load_cell_fast_fraction") {
-      o.load_cell_fast_fraction = v.cast<double>();
-    } else if (k == "encoder_fast_fraction") {
-      o.encoder_fast_fraction = v.cast<double>();
-    } else {
+    } else if (!set_listed_option(o, k, v)) {
       throw py::value_error("unknown campaign option '" + k + "'");
     }
   }

@@ -1,25 +1,34 @@
 // SPDX-License-Identifier: MIT
 // Campaign records as NumPy .npy files (structured dtype of <f8 fields), written atomically.
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <type_traits>
 
 #include "dualmotor_sim/campaign.hpp"
 
 namespace dualmotor::sim {
 
-const std::array<const char*, kCampaignColumnCount> kCampaignColumns = {
-    // CampaignSample
-    "index", "set", "type", "mass", "onset_height", "contact_height", "unloading",
-    "residual_support", "residual_tau", "onset_time", "fall_time", "move_speed", "move_size",
-    "move_accel", "walk_speed", "brake_scale", "servo_delay", "servo_rate", "detect_scale",
-    "debounce", "load_cell_rate", "load_cell_noise", "encoder_rate", "noise_seed", "mass_error",
-    // CampaignOutcome
-    "law", "detector", "physics_rate", "assisted", "detected", "detect_latency", "detect_speed",
-    "drop_onset", "drop_onset_x0", "drop_detect", "peak_speed", "peak_decel", "mean_decel",
-    "paper_decel", "stop_time", "peak_force", "contact", "kept", "fault", "plan_decel",
-    "plan_status", "sim_time", "lost_detect", "lost_estimate", "plan_drop"};
+namespace {
+// The column names in record order, from the field lists of CampaignSample and CampaignOutcome
+// (tests/test_campaign.cpp checks that each listed member sits at its column's offset).
+std::array<const char*, kCampaignColumnCount> campaign_columns() {
+  std::array<const char*, kCampaignColumnCount> names{};
+  std::size_t i = 0;
+  auto add = [&](const char* name, auto, const char*, const char*) {
+    if (i < names.size()) names[i] = name;
+    ++i;
+  };
+  CampaignSample::visit_fields(add);
+  CampaignOutcome::visit_fields(add);
+  if (i != kCampaignColumnCount) std::abort();  // a field list misses a member: a build defect
+  return names;
+}
+}  // namespace
+
+const std::array<const char*, kCampaignColumnCount> kCampaignColumns = campaign_columns();
 
 std::string campaign_npy_header(std::size_t rows) {
   std::string d = "{'descr': [";
@@ -94,26 +103,14 @@ std::string campaign_options_json(const CampaignOptions& o) {
   auto range = [](const Range& r) { return nlohmann::json::array({r.lo, r.hi}); };
   nlohmann::json j;
   j["seed"] = o.seed;
-  j["physics_rate"] = o.physics_rate;
-  j["control_rate"] = o.control_rate;
-  j["a_d"] = o.a_d;
-  j["max_force"] = o.max_force;
-  j["budget"] = o.budget;
-  j["duration"] = o.duration;
-  j["early_stop"] = o.early_stop;
-  j["informed_planner"] = o.informed_planner;
-  j["mass"] = range(o.mass);
-  j["onset_height"] = range(o.onset_height);
-  j["unloading"] = range(o.unloading);
-  j["brake_scale"] = range(o.brake_scale);
-  j["servo_delay"] = range(o.servo_delay);
-  j["servo_rate"] = range(o.servo_rate);
-  j["detect_scale"] = range(o.detect_scale);
-  j["debounce"] = range(o.debounce);
-  j["load_cell_noise"] = range(o.load_cell_noise);
-  j["mass_error"] = range(o.mass_error);
-  j["load_cell_fast_fraction"] = o.load_cell_fast_fraction;
-  j["encoder_fast_fraction"] = o.encoder_fast_fraction;
+  CampaignOptions::visit_fields([&](const char* name, auto member, const char*, const char*) {
+    const auto& value = o.*member;
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, Range>) {
+      j[name] = range(value);
+    } else {
+      j[name] = value;
+    }
+  });
   return j.dump();  // nlohmann::json objects keep their keys sorted
 }
 

@@ -236,3 +236,54 @@ TEST_CASE(
     }
   }
 }
+
+TEST_CASE("the record's field lists name every column at its own offset", "[campaign]") {
+  // The .npy file is the record's memory: each listed member must sit at the offset of the
+  // column that carries its name, and the lists must cover every double of the record.
+  dsim::CampaignRecord rec;
+  const char* base = reinterpret_cast<const char*>(&rec);
+  std::size_t i = 0;
+  auto check = [&](const auto& part) {
+    return [&](const char* name, auto member, const char* unit, const char* doc) {
+      INFO("column " << i << " " << name);
+      REQUIRE(i < dsim::kCampaignColumnCount);
+      CHECK(std::string(dsim::kCampaignColumns[i]) == name);
+      const char* at = reinterpret_cast<const char*>(&(part.*member));
+      CHECK(static_cast<std::size_t>(at - base) == i * sizeof(double));
+      CHECK(std::strlen(unit) > 0);
+      CHECK(std::strlen(doc) > 0);
+      ++i;
+    };
+  };
+  dsim::CampaignSample::visit_fields(check(rec.sample));
+  dsim::CampaignOutcome::visit_fields(check(rec.outcome));
+  CHECK(i == dsim::kCampaignColumnCount);
+}
+
+TEST_CASE("the options' JSON has the seed and every listed option, with its value", "[campaign]") {
+  dsim::CampaignOptions o;
+  o.seed = 77;
+  o.a_d = 1.75;
+  o.early_stop = false;
+  o.mass = {50.0, 60.0};
+  const std::string j = dsim::campaign_options_json(o);
+  CHECK(j.find("\"seed\":77") != std::string::npos);
+  CHECK(j.find("\"a_d\":1.75") != std::string::npos);
+  CHECK(j.find("\"early_stop\":false") != std::string::npos);
+  CHECK(j.find("\"mass\":[50.0,60.0]") != std::string::npos);
+  std::size_t listed = 0;
+  dsim::CampaignOptions::visit_fields([&](const char* name, auto, const char*, const char*) {
+    INFO(name);
+    CHECK(j.find("\"" + std::string(name) + "\":") != std::string::npos);
+    ++listed;
+  });
+  // Every key of the JSON is the seed or a listed option (one ':' per key at depth 1).
+  std::size_t keys = 0;
+  int depth = 0;
+  for (char c : j) {
+    if (c == '{' || c == '[') ++depth;
+    if (c == '}' || c == ']') --depth;
+    if (c == ':' && depth == 1) ++keys;
+  }
+  CHECK(keys == listed + 1);
+}

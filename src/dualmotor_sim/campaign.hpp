@@ -115,6 +115,40 @@ struct CampaignOptions {
 
   /// "" when valid, else one line per problem naming the option and its valid range.
   std::string validate() const;
+  /// The field list (name, member, unit, doc), in declaration order: the options' JSON keys
+  /// (manifest) and Python's option keys come from it; seed, set, law, detector and robot are
+  /// parsed on their own (an integer, enumerations, a robot file); see core/fields.hpp.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("physics_rate", &CampaignOptions::physics_rate, "Hz",
+      "physics rate (multiple of 250 and of the sensor rates)");
+    v("control_rate", &CampaignOptions::control_rate, "Hz", "controller rate");
+    v("a_d", &CampaignOptions::a_d, "m/s^2", "the paper law's deceleration");
+    v("max_force", &CampaignOptions::max_force, "-",
+      "the paper law with the brake at its maximum instead of a_d");
+    v("budget", &CampaignOptions::budget, "m", "height budget from the onset (reported in `kept`)");
+    v("duration", &CampaignOptions::duration, "s", "scenario length (falls: onset at 2-3.5 s)");
+    v("early_stop", &CampaignOptions::early_stop, "-",
+      "end a fall run once the arrest is over (see docs/campaign.md)");
+    v("informed_planner", &CampaignOptions::informed_planner, "-",
+      "the controller's servo model knows the sampled rate (and delay)");
+    v("mass", &CampaignOptions::mass, "kg", "patient mass");
+    v("onset_height", &CampaignOptions::onset_height, "m",
+      "standing CoM height at the fall's onset");
+    v("unloading", &CampaignOptions::unloading, "N", "unloading force (at most 0.4 m g)");
+    v("brake_scale", &CampaignOptions::brake_scale, "-", "true brake capacity / nominal");
+    v("servo_delay", &CampaignOptions::servo_delay, "s", "servo transport delay");
+    v("servo_rate", &CampaignOptions::servo_rate, "rad/s", "servo slew rate (nominal 8)");
+    v("detect_scale", &CampaignOptions::detect_scale, "-", "detector speed thresholds / nominal");
+    v("debounce", &CampaignOptions::debounce, "s", "detector debounce time");
+    v("load_cell_noise", &CampaignOptions::load_cell_noise, "N", "load-cell noise sd");
+    v("mass_error", &CampaignOptions::mass_error, "-",
+      "weighing error: mass entered / true mass - 1 (within the planner's declared 5 % margin)");
+    v("load_cell_fast_fraction", &CampaignOptions::load_cell_fast_fraction, "-",
+      "share of samples with an 80 Hz load cell (else 10)");
+    v("encoder_fast_fraction", &CampaignOptions::encoder_fast_fraction, "-",
+      "share of samples with 1 kHz encoders (else 500 Hz)");
+  }
 };
 
 /// One sampled case (the inputs of a run). Every field is a double so that a record is a flat
@@ -145,6 +179,41 @@ struct CampaignSample {
   double encoder_rate = 0;      ///< [Hz]
   double noise_seed = 0;        ///< sensor-noise seed (< 2^53)
   double mass_error = 0;        ///< weighing error: mass entered / true mass - 1 [-]
+  /// The field list (name, member, unit, doc), in declaration order (core/fields.hpp): the
+  /// record's column names (kCampaignColumns, the .npy dtype, Python) come from it.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("index", &CampaignSample::index, "-", "sample index within its set");
+    v("set", &CampaignSample::set, "-", "CampaignSet");
+    v("type", &CampaignSample::type, "-", "FallType or NormalType");
+    v("mass", &CampaignSample::mass, "kg", "patient mass");
+    v("onset_height", &CampaignSample::onset_height, "m", "standing CoM height");
+    v("contact_height", &CampaignSample::contact_height, "m", "CoM height of knee/seat contact");
+    v("unloading", &CampaignSample::unloading, "N", "unloading force");
+    v("residual_support", &CampaignSample::residual_support, "-",
+      "falls: leg support at the onset / weight");
+    v("residual_tau", &CampaignSample::residual_tau, "s", "falls: its time constant");
+    v("onset_time", &CampaignSample::onset_time, "s", "falls: when the downward motion starts");
+    v("fall_time", &CampaignSample::fall_time, "s",
+      "falls: when the legs give way (stumble: after the dip)");
+    v("move_speed", &CampaignSample::move_speed, "m/s",
+      "peak speed of the movement / dip / walk oscillation");
+    v("move_size", &CampaignSample::move_size, "m", "its height change (walk: amplitude)");
+    v("move_accel", &CampaignSample::move_accel, "m/s^2 (walk: Hz)",
+      "peak acceleration of the movement (walk: step frequency)");
+    v("walk_speed", &CampaignSample::walk_speed, "m/s", "gait speed before the fall / of the walk");
+    v("brake_scale", &CampaignSample::brake_scale, "-", "true brake capacity / nominal");
+    v("servo_delay", &CampaignSample::servo_delay, "s", "servo transport delay");
+    v("servo_rate", &CampaignSample::servo_rate, "rad/s", "servo slew rate");
+    v("detect_scale", &CampaignSample::detect_scale, "-", "detector speed thresholds / nominal");
+    v("debounce", &CampaignSample::debounce, "s", "detector debounce time");
+    v("load_cell_rate", &CampaignSample::load_cell_rate, "Hz", "load-cell sample rate");
+    v("load_cell_noise", &CampaignSample::load_cell_noise, "N", "load-cell noise sd");
+    v("encoder_rate", &CampaignSample::encoder_rate, "Hz", "encoder sample rate");
+    v("noise_seed", &CampaignSample::noise_seed, "-", "sensor-noise seed (< 2^53)");
+    v("mass_error", &CampaignSample::mass_error, "-",
+      "weighing error: mass entered / true mass - 1");
+  }
 };
 
 /// What a run measured. Distances are positive drops; NaN where not applicable.
@@ -175,6 +244,50 @@ struct CampaignOutcome {
                               ///< (truth) [m]
   double lost_estimate = 0;   ///< falls: the controller's estimate of it (detection_height_lost)
   double plan_drop = 0;       ///< planner: its predicted drop from the onset at detection [m]
+  /// The field list (name, member, unit, doc), in declaration order (core/fields.hpp): the
+  /// record's column names (kCampaignColumns, the .npy dtype, Python) come from it.
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("law", &CampaignOutcome::law, "-", "CampaignLaw of the arm");
+    v("detector", &CampaignOutcome::detector, "-", "CampaignDetector of the arm");
+    v("physics_rate", &CampaignOutcome::physics_rate, "Hz", "physics rate of the run");
+    v("assisted", &CampaignOutcome::assisted, "-",
+      "1: the lift was in Assistance when the movement started");
+    v("detected", &CampaignOutcome::detected, "-",
+      "1: a fall was detected (normal set: a false alarm)");
+    v("detect_latency", &CampaignOutcome::detect_latency, "s", "detection - onset");
+    v("detect_speed", &CampaignOutcome::detect_speed, "m/s", "|v0| at detection (encoders)");
+    v("drop_onset", &CampaignOutcome::drop_onset, "m", "patient CoM: onset height - lowest height");
+    v("drop_onset_x0", &CampaignOutcome::drop_onset_x0, "m",
+      "strap output (truth): height at onset - lowest");
+    v("drop_detect", &CampaignOutcome::drop_detect, "m",
+      "strap output (encoders): detection height - lowest");
+    v("peak_speed", &CampaignOutcome::peak_speed, "m/s", "largest downward CoM speed");
+    v("peak_decel", &CampaignOutcome::peak_decel, "m/s^2",
+      "largest upward CoM acceleration (20 ms mean)");
+    v("mean_decel", &CampaignOutcome::mean_decel, "m/s^2",
+      "peak speed / (time of lowest point - time of peak speed)");
+    v("paper_decel", &CampaignOutcome::paper_decel, "m/s^2",
+      "the paper's v_det^2 / (2 drop_detect)");
+    v("stop_time", &CampaignOutcome::stop_time, "s", "detection -> lowest point");
+    v("peak_force", &CampaignOutcome::peak_force, "N",
+      "largest true strap tension after the onset");
+    v("contact", &CampaignOutcome::contact, "-",
+      "1: the CoM reached the contact height after the onset");
+    v("kept", &CampaignOutcome::kept, "-", "1: drop_onset <= budget and no contact (falls)");
+    v("fault", &CampaignOutcome::fault, "-", "1: the controller went to Fault");
+    v("plan_decel", &CampaignOutcome::plan_decel, "m/s^2",
+      "planner: deceleration planned at detection (NaN: paper)");
+    v("plan_status", &CampaignOutcome::plan_status, "-",
+      "planner: status code at detection (-1: paper)");
+    v("sim_time", &CampaignOutcome::sim_time, "s", "simulated time of the run");
+    v("lost_detect", &CampaignOutcome::lost_detect, "m",
+      "falls: patient CoM height lost from the onset to the detection (truth)");
+    v("lost_estimate", &CampaignOutcome::lost_estimate, "m",
+      "falls: the controller's estimate of it (detection_height_lost)");
+    v("plan_drop", &CampaignOutcome::plan_drop, "m",
+      "planner: its predicted drop from the onset at detection");
+  }
 };
 
 /// A campaign record: the sample and its outcome, flat.

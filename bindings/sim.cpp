@@ -856,15 +856,14 @@ void bind_experiments(py::module_& m) {
 namespace {
 
 void bind_robot(py::module_& m) {
-  py::class_<Robot>(m, "Robot",
-                    "A robot description (robots/*.json, docs/robots.md): what its controller is "
-                    "told (lift: LiftConfig) and what the simulated plant really is (sim: "
-                    "SimConfig). Load one with load_robot(path).")
-      .def(py::init<>(), "The paper's prototype.")
-      .def_readwrite("name", &Robot::name, "Short identifier")
-      .def_readwrite("notes", &Robot::notes, "Free text: sources and assumptions")
-      .def_readwrite("lift", &Robot::lift, "LiftConfig: the controller's view")
-      .def_readwrite("sim", &Robot::sim, "SimConfig: the simulated plant's true mechanics")
+  py::class_<Robot> robot_cls(m, "Robot",
+                              "A robot description (robots/*.json, docs/robots.md): what its "
+                              "controller is told (lift: LiftConfig) and what the simulated "
+                              "plant really is (sim: SimConfig). Load one with load_robot(path).");
+  Robot::visit_fields([&](const char* name, auto member, const char*, const char* doc) {
+    robot_cls.def_readwrite(name, member, doc);
+  });
+  robot_cls.def(py::init<>(), "The paper's prototype.")
       .def("to_json", &robot_to_json,
            "The robot file's JSON text (every field; load_robot/from_json read it back "
            "bit-identical).")

@@ -334,6 +334,13 @@ TEST_CASE("every data member of every bound struct is in its field list", "[robo
   DM_CHECK_FIELDS(Participant);
   DM_CHECK_FIELDS(FidelityRow);
   DM_CHECK_FIELDS(FallRow);
+  // Robot files and the campaign (bindings, the manifest, the .npy columns).
+  DM_CHECK_FIELDS(Robot);
+  DM_CHECK_FIELDS(CampaignSample);
+  DM_CHECK_FIELDS(CampaignOutcome);
+  // + seed, set, law, detector (parsed on their own: an integer, enumerations) and robot (a
+  // pointer to a robot file's contents).
+  arity::check<CampaignOptions>("CampaignOptions", 5);
 #undef DM_CHECK_FIELDS
 }
 

@@ -21,6 +21,17 @@ struct Robot {
   std::string notes;                                          ///< free text: sources, assumptions
   LiftConfig<double> lift = LiftConfig<double>::prototype();  ///< the controller's view
   SimConfig sim = prototype_sim_config();                     ///< the simulated plant's truth
+
+  /// The field list (core/fields.hpp): the Python attributes come from it. The robot file's
+  /// top-level keys are read by robot_io.cpp with their own rules (name required, notes a
+  /// string or a list of lines, lift and sim through their own field lists, the checksum).
+  template <typename V>
+  static void visit_fields(V&& v) {
+    v("name", &Robot::name, "-", "short identifier");
+    v("notes", &Robot::notes, "-", "free text: sources and assumptions");
+    v("lift", &Robot::lift, "-", "LiftConfig: the controller's view");
+    v("sim", &Robot::sim, "-", "SimConfig: the simulated plant's true mechanics");
+  }
 };
 
 /// The paper's prototype: LiftConfig::prototype() and prototype_sim_config().

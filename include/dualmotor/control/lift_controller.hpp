@@ -276,7 +276,7 @@ class LiftController {
     sup.force_new = in.force_new;
     safety_.supervise(sup, dt);
     // A saturated load cell is tolerated in Transfer only (TransferMode: no upward motion).
-    safety_.set_force_saturation(cfg_.load_cell_full_scale, fsm_.mode() == Mode::kTransfer);
+    safety_.tolerate_force_saturation(fsm_.mode() == Mode::kTransfer);
     safety_.step(m, dt);
     st.fault_present = safety_.current().active();
     st.power_loss_hazard =
@@ -399,6 +399,7 @@ class LiftController {
     if (valid_) {
       model_ = LiftModel<S>::derive(cfg);
       safety_ = SafetyMonitor<S>(cfg.safety, cfg.actuator);
+      safety_.set_force_full_scale(cfg.load_cell_full_scale);
       fsm_ = ModeFsm<S>(cfg.fsm, model_.fsm);
       typename TransferMode<S>::Config tc;
       tc.transfer_speed = cfg.transfer_speed;

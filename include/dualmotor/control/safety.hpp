@@ -486,17 +486,18 @@ class SafetyMonitor {
   S w2_down_limit() const noexcept { return w2_fall_ > w2_max_ ? w2_fall_ : w2_max_; }
   /// Load-cell force limit [N].
   S force_limit() const noexcept { return force_max_; }
-  /// The load cell's full scale `full_scale` [N] (set by the lift controller each period;
-  /// +inf, the default, when unknown) and whether a saturated reading (within 1 % above it:
-  /// a cell at saturation reads its full scale) is `tolerated` this period (Transfer: the
-  /// controller refuses upward motion and lowers slowly). A tolerated saturated reading is
-  /// not force_high; any other reading at or above the full scale is, even below
-  /// force_limit() (more than 1 % above the full scale no healthy cell reads). @rt_safe
-  void set_force_saturation(S full_scale, bool tolerated) noexcept {
+  /// The load cell's full scale `full_scale` [N] (set once, by the lift controller's
+  /// configure(); +inf, the default, when unknown or not finite and positive). Any reading at
+  /// or above it is force_high, even below force_limit(), unless tolerate_force_saturation().
+  void set_force_full_scale(S full_scale) noexcept {
     sat_scale_ = is_finite(full_scale) && full_scale > S(0) ? full_scale
                                                             : std::numeric_limits<S>::infinity();
-    sat_tolerated_ = tolerated;
   }
+  /// Whether a saturated reading (within 1 % above the full scale: a cell at saturation reads
+  /// its full scale) is `tolerated` this period (Transfer: the controller refuses upward motion
+  /// and lowers slowly). A tolerated saturated reading is not force_high; a reading more than
+  /// 1 % above the full scale always is (no healthy cell reads it). @rt_safe
+  void tolerate_force_saturation(bool tolerated) noexcept { sat_tolerated_ = tolerated; }
 
  private:
   static SafetyFault make(FaultCause c, MeasurementField f, S value, S limit) noexcept {

@@ -529,7 +529,12 @@ void bind_safety(py::module_& m) {
       .value("LOAD_CELL_STALE", FaultCause::kLoadCellStale)
       .value("CLOCK", FaultCause::kClock)
       .value("DEVICE_FAULT", FaultCause::kDeviceFault)
-      .value("INTERNAL", FaultCause::kInternal);
+      .value("INTERNAL", FaultCause::kInternal)
+      .value("INVALID_CONFIG", FaultCause::kInvalidConfig)
+      .value("ENCODER_MISMATCH", FaultCause::kEncoderMismatch)
+      .value("EM1_TRACKING", FaultCause::kEm1Tracking)
+      .value("STRAP_SLACK", FaultCause::kStrapSlack)
+      .value("BRAKE_INEFFECTIVE", FaultCause::kBrakeIneffective);
   py::enum_<MeasurementField>(m, "MeasurementField", "Which measurement a fault is about.")
       .value("NONE", MeasurementField::kNone)
       .value("TIME", MeasurementField::kTime)

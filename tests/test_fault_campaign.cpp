@@ -628,31 +628,41 @@ TEST_CASE("10 fast sit-down at 0.5 m/s: no false fall", "[fault]") {
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("17 brake servo stuck during a fall: escalation, EM2 and EM1 alone", "[fault]") {
+TEST_CASE("17 brake servo stuck during a fall: escalation, then the safe state", "[fault]") {
   Setup s = setup("fall");
-  s.lift.arrest.brake_check = true;  // opt-in (off by default, see docs/reliability.md)
+  REQUIRE(s.lift.arrest.brake_check);  // on by default
   FaultCase c{"17 brake servo stuck",
               "brake servo loses drive silently 0.1 s before the fall (stays open)",
               {}};
-  // The arrest's brake check finds the deceleration missing and escalates (EM2 full torque
+  // The arrest's brake check finds the brake force missing and escalates (EM2 full torque
   // against the motion, EM1 to rest at its limit, alarm kSatBrakeIneffective); the arrest
-  // never hands over to an HF mode (whose safe command relies on the brake): EM2 holds.
-  c.expect.end_mode = Mode::kFallArrest;
-  c.expect.cause = FaultCause::kNone;
+  // never hands over to an HF mode (whose safe command relies on the brake). EM2 holds the
+  // patient; the brake proof fails, EM2 lowers the patient onto what is below (lower_speed)
+  // and the arrest ends in the latched fault brake_ineffective, SPEC §9's safe command (EM2
+  // torque 0), within brake_proof_timeout + lower_time of the escalation.
+  c.expect.end_mode = Mode::kFault;
+  c.expect.cause = FaultCause::kBrakeIneffective;
   c.expect.hazard =
-      "no brake: EM2 and EM1 alone after the escalation, 0.46 m > 0.40 m budget; EM2's peak "
-      "force cannot carry 70 kg";
-  c.expect.max_height_lost = 0.485;  // the achieved 0.461 m + 5 % (0.517 m without escalation)
+      "no brake: EM2 and EM1 alone after the escalation, beyond the 0.40 m budget; the patient "
+      "comes to rest on what is below the harness";
+  c.expect.max_height_lost = 0.494;  // the achieved 0.470 m (lowered onto the floor) + 5 %
   Rig<double> rig(s.scenario, s.lift, s.sim);
   const double tf = s.scenario.fall_time();
   rig.inject_on_arrest();
-  double t_alarm = -1.0, t_detect = -1.0;
-  rig.observe = [&](double t, const Command<double>&) {
+  double t_alarm = -1.0, t_detect = -1.0, t_fault = -1.0, em2_peak_after = 0.0;
+  bool safe_after = true;
+  int proof = 0;
+  rig.observe = [&](double t, const Command<double>& cmd) {
     const auto& st = rig.controller().status();
     if (t_detect < 0 && st.mode == Mode::kFallArrest) t_detect = t;
     if (t_alarm < 0 && (st.saturation & dualmotor::kSatBrakeIneffective) != 0) t_alarm = t;
+    if (t_fault < 0 && st.mode == Mode::kFault) t_fault = t;
+    if (t_fault >= 0) {
+      safe_after = safe_after && dualmotor::test::is_safe_command(cmd, s.lift);
+      em2_peak_after = std::max(em2_peak_after, std::abs(double(cmd.em2_torque)));
+    }
   };
-  rig.run_until(tf + 4.0, [&](double t) {
+  rig.run_until(tf + 6.0, [&](double t) {
     if (t >= tf - 0.1) {
       sim::PlantPower p;
       p.servo = false;
@@ -660,39 +670,50 @@ TEST_CASE("17 brake servo stuck during a fall: escalation, EM2 and EM1 alone", "
     }
   });
   REQUIRE(t_alarm > 0);
-  // The alarm comes at the predicted engagement plus the check's tolerance: the servo's delay
-  // and its travel to the law's angle, plus brake_check_delay (a bound from the configuration).
+  // The alarm comes at the end of the check's first window: the servo estimate's travel to the
+  // law's angle, the servo's transport delay, then brake_check_delay (a bound from the
+  // configuration, plus a period's rounding).
   const auto& cal = s.lift.brake;
   const double travel = (cal.angle_max - cal.angle_open) / cal.servo.max_speed;
   CHECK(t_alarm - t_detect <= cal.servo.delay + travel + s.lift.arrest.brake_check_delay + 0.02);
   const auto& arr = rig.controller().arrest_block().arrest();
   CHECK(arr.brake_check_value() < arr.brake_check_limit());
-  // Still alarmed at the end, still in FallArrest (never handed over to an HF mode whose safe
-  // command relies on the brake), the brake proof not passed.
-  CHECK((rig.controller().status().saturation & dualmotor::kSatBrakeIneffective) != 0);
-  CHECK(arr.brake_proof() != 3);
+  // The end state is bounded: the fault within brake_proof_timeout + lower_time of the alarm
+  // (the stated bound), latched, and from then on SPEC §9's safe command every period (EM2
+  // torque 0). The proof failed (the output moved as EM2 let go).
+  REQUIRE(t_fault > 0);
+  CHECK(t_fault - t_alarm <= s.lift.arrest.brake_proof_timeout + s.lift.arrest.lower_time + 0.004);
+  proof = arr.brake_proof();
+  CHECK(proof == 2);
+  CHECK(arr.brake_fault());
+  CHECK(safe_after);
+  CHECK(em2_peak_after == 0.0);
+  const auto& st = rig.controller().status();
+  CHECK(st.fault.value == Approx(arr.brake_check_value()).epsilon(1e-6));
+  CHECK(st.fault.limit == Approx(arr.brake_check_limit()).epsilon(1e-6));
   FaultOutcome o = rig.outcome();
   o.note = "brake_ineffective alarm " +
            dualmotor::test::detail::fixed(t_alarm - t_detect, 3, " s") +
-           " after the detection (speed drop " +
-           dualmotor::test::detail::fixed(arr.brake_check_value(), 3, " m/s") + ", required " +
-           dualmotor::test::detail::fixed(arr.brake_check_limit(), 3, " m/s") + ")";
+           " after the detection (braking seen " +
+           dualmotor::test::detail::fixed(arr.brake_check_value(), 0, " N") + ", required " +
+           dualmotor::test::detail::fixed(arr.brake_check_limit(), 0, " N") + "); brake proof " +
+           (proof == 2 ? "failed" : "not passed") + ", lowered by EM2; fault " +
+           dualmotor::test::detail::fixed(t_fault - t_alarm, 3, " s") + " after the alarm";
   conclude(c, o);
 }
 
 TEST_CASE("18 brake servo slow (200 ms delay): the fall budget", "[fault]") {
   Setup s = setup("fall");
   s.sim.plant.brake.delay = 0.2;
-  s.lift.arrest.brake_check = true;  // opt-in (off by default, see docs/reliability.md)
   FaultCase c{"18 brake servo slow",
               "brake servo transport delay 200 ms (nominal 20 ms), same fall as case 09",
               {}};
-  // The brake check sees the late deceleration and escalates (EM2 full torque, EM1 to rest):
-  // 0.22 m instead of 0.44 m without the escalation, a harder stop (13 m/s^2 for 20 ms instead
-  // of 6.7). The brake then closes, the proof passes, the arrest goes on to Transfer.
+  // The brake check sees the late braking and escalates (EM2 full torque, EM1 to rest):
+  // 0.24 m instead of 0.44 m without the escalation, a harder stop (12.4 m/s^2 for 20 ms
+  // instead of 6.7). The brake then closes, the proof passes, the arrest goes on to Transfer.
   c.expect.end_mode = Mode::kTransfer;
   c.expect.cause = FaultCause::kNone;
-  c.expect.max_height_lost = 0.232;  // the achieved 0.220 m + 5 % (regression guard)
+  c.expect.max_height_lost = 0.249;  // the achieved 0.237 m + 5 % (regression guard)
   c.expect.max_peak_decel = 14.4;    // the achieved 13.07 m/s^2 + 10 %
   Rig<double> rig(s.scenario, s.lift, s.sim);
   rig.inject_on_arrest();
@@ -1062,7 +1083,7 @@ TEMPLATE_TEST_CASE("safety monitor: screening and supervision, unit level", "[fa
     CHECK(!s3.latched());
   }
   SECTION("every fault cause has a name and a message") {
-    for (int c = 0; c <= static_cast<int>(FaultCause::kStrapSlack); ++c) {
+    for (int c = 0; c <= static_cast<int>(FaultCause::kBrakeIneffective); ++c) {
       dualmotor::SafetyFault f;
       f.cause = static_cast<FaultCause>(c);
       char buf[160];

@@ -9,6 +9,7 @@
 
 #include "dualmotor/control/arrest_planner.hpp"
 #include "dualmotor/control/brake.hpp"
+#include "dualmotor/core/friction.hpp"
 #include "dualmotor/core/kinematics.hpp"
 #include "dualmotor/core/params.hpp"
 #include "dualmotor/core/scalar.hpp"
@@ -288,18 +289,33 @@ struct FallArrestConfig {
   S rest_time = S(0.1);           ///< ... for this long, after EM1's ramp reached 0 [s]
   S max_braking_time = S(1.5);    ///< after this long in Braking the brake closes fully [s]
   bool em2_feedforward = true;    ///< add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking
-  /// Brake check: escalate when the brake's deceleration is missing (a stuck servo, a worn or
-  /// wet pad). The check runs once, `brake_check_delay` after the servo estimate reached the
-  /// law's torque (the predicted engagement). Off by default: the fall campaign behind the
-  /// issue-14 figures ran without it, and an escalated arrest that comes to rest on the floor
-  /// does not yet end in a bounded EM2 torque (docs/reliability.md, case 17).
-  bool brake_check = false;
-  S brake_check_delay = S(0.1);     ///< tolerance after the predicted engagement [s]
-  S brake_check_fraction = S(0.3);  ///< share of the expected speed drop that must be seen [-]
+  /// Brake check: escalate when the brake's force is missing (a stuck servo, a worn or wet
+  /// pad). From the predicted engagement (the servo estimate at 90 % of the law's torque) plus
+  /// the servo's transport delay, every window of brake_check_delay in which the patient
+  /// falls (at least half the detection speed downward) compares the brake force the
+  /// measured deceleration shows (EM2's force and the line's friction counted out; the strap
+  /// force where load-cell samples arrived) with brake_check_fraction of the force the servo
+  /// estimate promises. On by default: over the fall campaign's sample space a working brake
+  /// (down to the declared 30 % weak) never escalates, its worst window showing 1.34 times the
+  /// force required (docs/reliability.md, case 17). After an escalation the arrest ends within
+  /// brake_proof_timeout: the brake proved to hold, or the fault brake_ineffective.
+  bool brake_check = true;
+  S brake_check_delay = S(0.1);  ///< length of one window of the check [s]
+  /// Share of the brake force the servo estimate promises that a window must show [-].
+  S brake_check_fraction = S(0.3);
   /// After an escalation, once at rest: EM2's torque ramps to 0 over this long to prove the
-  /// brake [s]; the output moving by brake_proof_distance ends the test (EM2 holds again).
+  /// brake [s]; the output moving by brake_proof_distance fails the proof.
   S brake_proof_time = S(0.5);
   S brake_proof_distance = S(0.005);  ///< movement that fails the brake proof [m]
+  /// After an escalation the brake proof must pass within this long [s], else it counts as
+  /// failed. A failed proof lowers the patient with EM2 (lower_speed, at most lower_time),
+  /// then ends the arrest in the fault brake_ineffective (the safe command: brake applied, EM1
+  /// at zero speed, EM2 torque 0): the arrest ends within brake_proof_timeout + lower_time.
+  S brake_proof_timeout = S(3);
+  S lower_speed = S(0.1);  ///< after a failed brake proof EM2 lowers the patient this fast [m/s]
+  /// ... until supported (strap force below a quarter of the weight, or the output stalled 5 cm
+  /// above its reference), at most this long [s].
+  S lower_time = S(10);
 
   /// Appends every invalid field (prefix `section`).
   void validate(Validation& v, const char* section) const noexcept {
@@ -315,13 +331,19 @@ struct FallArrestConfig {
     v.non_negative(section, "rest_time", rest_time);
     v.positive(section, "max_braking_time", max_braking_time);
     v.range(section, "brake_check_delay", brake_check_delay, 0.02, 1.0, false, false,
-            "tolerance after the predicted brake engagement, in [0.02, 1] s");
+            "length of one window of the brake check, in [0.02, 1] s");
     v.range(section, "brake_check_fraction", brake_check_fraction, 0.0, 1.0, true, false,
-            "share of the expected speed drop, in (0, 1]");
+            "share of the promised brake force a window must show, in (0, 1]");
     v.range(section, "brake_proof_time", brake_proof_time, 0.05, 5.0, false, false,
             "EM2's ramp to 0 proving the brake after an escalation, in [0.05, 5] s");
     v.range(section, "brake_proof_distance", brake_proof_distance, 0.0, 0.05, true, false,
             "movement that fails the brake proof, in (0, 0.05] m");
+    v.range(section, "brake_proof_timeout", brake_proof_timeout, 0.5, 60.0, false, false,
+            "time after an escalation for the brake proof to pass, in [0.5, 60] s");
+    v.range(section, "lower_speed", lower_speed, 0.0, 0.5, true, false,
+            "lowering speed after a failed brake proof, in (0, 0.5] m/s");
+    v.range(section, "lower_time", lower_time, 0.0, 120.0, false, false,
+            "longest lowering after a failed brake proof, in [0, 120] s");
   }
   /// Every invalid field.
   Validation validate() const noexcept {
@@ -352,25 +374,36 @@ struct FallArrestConfig {
       "add `(r/R2) m (g + a_d) - tau_B,est` to EM2 while braking");
     v("brake_check", &FallArrestConfig::brake_check, "-",
       "escalate (EM2 full torque against the motion, EM1 to rest at its limit, alarm) when the "
-      "brake's deceleration is missing");
+      "brake's force is missing");
     v("brake_check_delay", &FallArrestConfig::brake_check_delay, "s",
-      "tolerance after the predicted brake engagement (estimate at the law's torque)");
+      "length of one window of the brake check (from the predicted engagement plus the servo "
+      "delay)");
     v("brake_check_fraction", &FallArrestConfig::brake_check_fraction, "-",
-      "share of the expected speed drop (expected deceleration x delay) that must be seen");
+      "share of the brake force the servo estimate promises that a window must show");
     v("brake_proof_time", &FallArrestConfig::brake_proof_time, "s",
       "after an escalation, at rest: EM2's torque ramps to 0 over this long to prove the brake");
     v("brake_proof_distance", &FallArrestConfig::brake_proof_distance, "m",
-      "movement during the brake proof that fails it (EM2 holds again, for good)");
+      "movement during the brake proof that fails it (EM2 holds again and lowers)");
+    v("brake_proof_timeout", &FallArrestConfig::brake_proof_timeout, "s",
+      "after an escalation the brake proof must pass within this long, else it counts as "
+      "failed");
+    v("lower_speed", &FallArrestConfig::lower_speed, "m/s",
+      "after a failed brake proof EM2 lowers the patient this fast");
+    v("lower_time", &FallArrestConfig::lower_time, "s",
+      "... until supported (strap force below a quarter of the weight, or the output stalled), "
+      "at most this long; then the fault brake_ineffective");
   }
 };
 
 /// Measurements FallArrest needs each period.
 template <typename S = double>
 struct FallArrestInput {
-  S v0 = S(0);  ///< output speed [m/s]
-  S w1 = S(0);  ///< EM1 speed [rad/s]
-  S w2 = S(0);  ///< EM2 speed [rad/s]
-  S x0 = S(0);  ///< output position [m] (planner: height lost since detection)
+  S v0 = S(0);             ///< output speed [m/s]
+  S w1 = S(0);             ///< EM1 speed [rad/s]
+  S w2 = S(0);             ///< EM2 speed [rad/s]
+  S x0 = S(0);             ///< output position [m] (planner: height lost since detection)
+  S force = S(0);          ///< strap force from the load cell [N] (used when force_new)
+  bool force_new = false;  ///< a new load-cell sample arrived this period
   /// The controller's one servo estimate (before this period's command). nullptr (the block
   /// used on its own): FallArrest keeps its own estimate, starting open at start().
   const ServoTracker<S>* servo = nullptr;
@@ -383,6 +416,9 @@ struct FallArrestInput {
     v("w1", &FallArrestInput::w1, "rad/s", "EM1 speed");
     v("w2", &FallArrestInput::w2, "rad/s", "EM2 speed");
     v("x0", &FallArrestInput::x0, "m", "output position (planner: height lost since detection)");
+    v("force", &FallArrestInput::force, "N",
+      "strap force from the load cell (used when force_new)");
+    v("force_new", &FallArrestInput::force_new, "-", "a new load-cell sample arrived this period");
   }
 };
 
@@ -403,7 +439,11 @@ struct FallArrestOutput {
   bool brake_saturated = false;        ///< the law asked for more than the brake can give
   ArrestPlan<S> plan{};                ///< planner law: this period's plan (status kInvalidInput
                                        ///< and zeros with the paper law)
-  bool brake_ineffective = false;      ///< escalated: the brake's deceleration was missing
+  bool brake_ineffective = false;      ///< escalated: the brake's force was missing
+  /// The arrest gave up (latched): after an escalation the brake proof failed (or did not pass
+  /// within brake_proof_timeout) and the lowering ended. The commands are the safe command's (brake
+  /// applied, EM1 at zero speed, EM2 torque 0); the controller latches the fault brake_ineffective.
+  bool brake_fault = false;
 
   /// The field list: `v(name, member pointer, unit, doc)` for every field, in order
   /// (bindings, CSV/JSON where used). Never called in a control step.
@@ -430,7 +470,9 @@ struct FallArrestOutput {
     v("plan", &FallArrestOutput::plan, "-",
       "planner law: this period's plan (status kInvalidInput and zeros with the paper law)");
     v("brake_ineffective", &FallArrestOutput::brake_ineffective, "-",
-      "escalated: the brake's deceleration was missing");
+      "escalated: the brake's force was missing");
+    v("brake_fault", &FallArrestOutput::brake_fault, "-",
+      "the arrest gave up after an escalation (proof failed, lowering over): safe command");
   }
 };
 
@@ -444,11 +486,14 @@ template <typename S = double>
 class FallArrest {
  public:
   /// The block for actuator `p` with brake calibration `cal`; `planner` is the planner law's
-  /// configuration (derived by LiftModel; unused with the paper law).
+  /// configuration (derived by LiftModel; unused with the paper law); `em2_friction` the EM2
+  /// line's friction model (the brake check counts its torque out of the braking seen).
   FallArrest(const FallArrestConfig<S>& cfg, const ActuatorParams<S>& p,
              const BrakeCalibration<S>& cal,
-             const ArrestPlannerConfig<S>& planner = ArrestPlannerConfig<S>{}) noexcept
+             const ArrestPlannerConfig<S>& planner = ArrestPlannerConfig<S>{},
+             const TanhFriction<S>& em2_friction = TanhFriction<S>{}) noexcept
       : cfg_(cfg),
+        friction_(em2_friction),
         law_(cfg.law, p),
         kin_(p),
         cal_(cal),
@@ -457,6 +502,8 @@ class FallArrest {
         em1_speed_(cfg.em1_speed_fraction * p.em1.no_load_speed()),
         em1_max_accel_(cfg.em1_accel_fraction * p.em1.usable_peak_torque() / p.em1.inertia),
         em1_limit_accel_(p.em1.usable_peak_torque() / p.em1.inertia),
+        line_mass_(p.em2.inertia * (p.R2 / p.r) * (p.R2 / p.r)),
+        i2_(p.em2.inertia),
         g_(p.g),
         own_servo_(cal.angle_open, cal.servo.max_speed) {}
   /// Back to Idle.
@@ -477,6 +524,12 @@ class FallArrest {
     proof_ = Proof::kNone;
     proof_t_ = S(0);
     proof_x_ = S(0);
+    esc_t_ = S(0);
+    failed_ = false;
+    supported_ = false;
+    support_t_ = S(0);
+    lower_x_ = S(0);
+    x_last_ = S(0);
   }
   /// Starts an arrest: speed at detection `v_detect` (< 0) [m/s], patient mass `mass` [kg]
   /// (<= 0 or NaN: unknown, the brake closes fully), the output position at detection `x_det`
@@ -495,6 +548,7 @@ class FallArrest {
   /// One period. @rt_safe
   FallArrestOutput<S> step(const FallArrestInput<S>& in, S dt) noexcept {
     FallArrestOutput<S> o;
+    if (is_finite(in.x0)) x_last_ = in.x0;
     const S h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
     const FallPhase before = phase_;
     switch (phase_) {
@@ -556,12 +610,9 @@ class FallArrest {
           const S ff = wanted - sure * o.brake_torque_estimate;
           o.em2_feedforward = ff > S(0) ? ff : S(0);
         }
-        check_brake(in.v0, o, planned);
-        if (check_.escalated) {
-          escalate(in, o, h);
-        } else {
-          em2_loop(in.v0, o);
-        }
+        if (!check_.escalated) em2_loop(in.v0, o);
+        check_brake(in, o, h);
+        if (check_.escalated) escalate(in, o, h);
         const bool still = is_finite(in.w2) && std::abs(in.w2) < cfg_.w2_stop;
         phase_time_ = still ? phase_time_ + h : S(0);
         if ((still && phase_time_ >= cfg_.stop_time) || timeout) {
@@ -591,8 +642,9 @@ class FallArrest {
         if (check_.escalated) {
           // EM2 keeps the patient; the arrest hands over to an HF mode (whose safe command
           // relies on the brake) only once the brake proved to hold.
-          escalate(in, o, h);
-          o.v_ref = S(0);
+          const S target = proof_ == Proof::kFailed ? lower_target(in.x0) : S(0);
+          escalate(in, o, h, target);
+          o.v_ref = target;
           prove_brake(in, o, h);
         } else {
           em2_loop(in.v0, o);
@@ -613,6 +665,7 @@ class FallArrest {
         o.brake_angle = cal_.angle_max;
         break;
     }
+    if (check_.escalated && phase_ != FallPhase::kStopped) give_up(o, h);
     o.phase = phase_;
     o.phase_changed = phase_ != before;
     o.brake_ineffective = check_.escalated;
@@ -632,72 +685,162 @@ class FallArrest {
   const FallArrestConfig<S>& config() const noexcept { return cfg_; }
   /// True once the brake check escalated in this arrest (kept until start()/reset()).
   bool brake_ineffective() const noexcept { return check_.escalated; }
-  /// The brake check's figures: the speed drop seen since the detection [m/s] (`value`) and
-  /// the drop required [m/s] (`limit`) at the check; both 0 until the check ran.
-  S brake_check_value() const noexcept { return check_.drop; }
+  /// The brake check's figures: the brake force the measured deceleration showed [N]
+  /// (`value`) and the force required [N] (`limit`) at the check; both 0 until the check ran.
+  S brake_check_value() const noexcept { return check_.seen; }
   /// @copydoc brake_check_value()
   S brake_check_limit() const noexcept { return check_.required; }
-  /// The brake proof after an escalation: 0 not run, 1 running, 2 failed (EM2 holds), 3
-  /// passed (the brake holds; the arrest goes on to Stopped).
+  /// The brake proof after an escalation: 0 not run, 1 running, 2 failed (EM2 lowers the
+  /// patient, then brake_fault()), 3 passed (the brake holds; the arrest goes on to Stopped).
   int brake_proof() const noexcept { return static_cast<int>(proof_); }
+  /// True once the arrest gave up after an escalation (FallArrestOutput::brake_fault).
+  bool brake_fault() const noexcept { return failed_; }
 
  private:
   // The brake check's state (one arrest).
   struct BrakeCheck {
     bool engaged = false;    // the estimate reached the law's torque
-    bool done = false;       // the check ran
-    bool escalated = false;  // it found the deceleration missing
-    S t_engaged = S(0);      // time since detection of the predicted engagement [s]
-    S vref_engaged = S(0);   // planner: the reference speed then [m/s]
-    S drop = S(0);           // speed drop seen at the check, from the detection speed [m/s]
-    S required = S(0);       // speed drop required [m/s]
+    bool started = false;    // a window runs
+    int windows = 0;         // windows evaluated
+    bool escalated = false;  // it found the brake force missing
+    S t_engaged = S(0);      // time since detection when the window may start [s]
+    S t_start = S(0);        // time since detection when it started [s]
+    S v_start = S(0);        // the speed then [m/s]
+    S em2_sum = S(0);        // EM2's torque command integrated over the window [N m s]
+    S brake_sum = S(0);      // the brake estimate integrated over the window [N m s]
+    S w2_sum = S(0);         // EM2's speed integrated over the window [rad]
+    S force_sum = S(0);      // load-cell samples in the window, summed [N]
+    int force_n = 0;         // ... and counted
+    S seen = S(0);           // brake force the deceleration showed [N]
+    S required = S(0);       // brake force required [N]
   };
 
-  // The speed drop the law expects from the predicted engagement to now [m/s]: the planner's
-  // reference (its plan integrated); the paper law's a_d over that time, limited to what the
-  // fully closed brake gives the known mass (max-force mode: that deceleration). 0: no
-  // expectation (unknown mass, or a brake too weak to decelerate the patient).
-  S expected_drop(bool planned) const noexcept {
-    if (planned) return v_ref_ - check_.vref_engaged;
-    if (!(mass_ > S(0))) return S(0);
-    const S a_full = cal_.max_torque() * kin_.R2 / (kin_.r * mass_) - g_;
-    S a = cfg_.law.max_force ? a_full : cfg_.law.a_d;
-    if (a_full < a) a = a_full;
-    return a > S(0) ? a * (t_ - check_.t_engaged) : S(0);
-  }
-  // The predicted engagement (the estimate at 90 % of the law's torque), then one check
-  // brake_check_delay later: the downward speed must have dropped from the detection speed by
-  // brake_check_fraction of the expected drop since the engagement (never more than that
-  // fraction of the detection speed).
-  void check_brake(S v0, const FallArrestOutput<S>& o, bool planned) noexcept {
+  // The brake check, over one window of brake_check_delay that starts at the predicted
+  // engagement (the servo estimate at 90 % of the law's torque) plus the servo's transport
+  // delay (the estimate does not model it). The brake force seen is the larger of two
+  // estimates: from the output's deceleration, `(m + M2) dv0/dt + m g - F2` (the patient's
+  // weight and the EM2 line's inertia less EM2's own force `F2 = R2 tau2 / r`; it counts the
+  // strap's stretch and a floor contact as braking), and, with load-cell samples in the
+  // window, from the EM2 line alone, `F + M2 dv0/dt - F2` (F the strap force); F2 also counts
+  // the line's modelled friction (`friction_`, which brakes as the brake does). It is compared
+  // with the force the servo estimate promises, `R2 tau_B,est / r`, both averaged over the
+  // window: below brake_check_fraction of it escalates. A brake at its declared weakest (the
+  // planner's brake_factor(), 0.7) shows about 0.7 of it, a brake that stays open about 0. No
+  // check with an unknown mass.
+  void check_brake(const FallArrestInput<S>& in, const FallArrestOutput<S>& o, S h) noexcept {
     BrakeCheck& c = check_;
-    if (!cfg_.brake_check || c.done) return;
+    if (!cfg_.brake_check || c.escalated || !(mass_ > S(0))) return;
     if (!c.engaged) {
       if (o.brake_torque > S(0) && o.brake_torque_estimate >= S(0.9) * o.brake_torque) {
         c.engaged = true;
-        c.t_engaged = t_;
-        c.vref_engaged = v_ref_;
+        c.t_engaged = t_ + cal_.servo.delay;
       }
       return;
     }
-    if (t_ - c.t_engaged < cfg_.brake_check_delay) return;
-    c.done = true;
-    const S expected = expected_drop(planned);
+    if (t_ < c.t_engaged) return;
+    // A window runs while the patient falls: from a sample at least half the detection speed
+    // downward (a stumble that the legs stop for a while restarts it when the fall resumes).
+    const S falling = S(0.5) * v_det_;
+    if (!c.started) {
+      if (!(is_finite(in.v0) && in.v0 <= falling)) return;
+      start_window(in.v0);
+    }
+    // This period's commands act until the next sample: the window's speed change is the
+    // work of the commands from its first period to the one before its last.
+    const S span = t_ - c.t_start;
+    if (span >= cfg_.brake_check_delay) {
+      // Evaluated when the patient still falls at its end (else something decelerated it).
+      if (!(is_finite(in.v0) && in.v0 > falling)) evaluate(in.v0, span);
+      if (c.escalated) return;
+      c.started = false;
+      if (!(is_finite(in.v0) && in.v0 <= falling)) return;
+      start_window(in.v0);
+    }
+    c.em2_sum += o.em2_torque * h;
+    c.brake_sum += o.brake_torque_estimate * h;
+    c.w2_sum += (is_finite(in.w2) ? in.w2 : S(0)) * h;
+    if (t_ > c.t_start && in.force_new && is_finite(in.force)) {
+      c.force_sum += in.force;
+      ++c.force_n;
+    }
+  }
+  void start_window(S v0) noexcept {
+    BrakeCheck& c = check_;
+    c.started = true;
+    c.t_start = t_;
+    c.v_start = v0;
+    c.em2_sum = c.brake_sum = c.w2_sum = c.force_sum = S(0);
+    c.force_n = 0;
+  }
+  // One window's verdict; keeps the figures of the window with the lowest seen/required.
+  void evaluate(S v0, S span) noexcept {
+    BrakeCheck& c = check_;
+    const S f_line = kin_.R2 / kin_.r;
+    const S expected = f_line * c.brake_sum / span;
     if (!(expected > S(0))) return;
-    c.required = cfg_.brake_check_fraction * expected;
-    const S cap = cfg_.brake_check_fraction * -v_det_;
-    if (c.required > cap) c.required = cap;
-    c.drop = is_finite(v0) ? v0 - v_det_ : S(0);
-    c.escalated = !(c.drop >= c.required);
+    const S required = cfg_.brake_check_fraction * expected;
+    const S accel = is_finite(v0) ? (v0 - c.v_start) / span : -g_;  // no speed: falling
+    // EM2's force and the line's friction (which brakes a downward motion as the brake does),
+    // under the strap force the load cell saw or else the patient's weight.
+    const S load = c.force_n > 0 ? c.force_sum / static_cast<S>(c.force_n) : mass_ * g_;
+    const S f2 = f_line * (c.em2_sum / span - friction_.torque(c.w2_sum / span, load));
+    S seen = (mass_ + line_mass_) * accel + mass_ * g_ - f2;
+    if (c.force_n > 0) {
+      const S line = load + line_mass_ * accel - f2;
+      if (line > seen) seen = line;
+    }
+    ++c.windows;
+    if (c.windows == 1 || seen * c.required < c.seen * required) {
+      c.seen = seen;
+      c.required = required;
+    }
+    c.escalated = !(seen >= required);
+  }
+
+  // After an escalation the arrest ends within brake_proof_timeout + lower_time: a proof not
+  // passed by brake_proof_timeout counts as failed (the lowering starts, in HandOver), and the
+  // lowering ends once the patient is supported or after lower_time. Then the fault, latched:
+  // the safe command from then on (brake applied, EM1 at zero speed, EM2 torque 0).
+  void give_up(FallArrestOutput<S>& o, S h) noexcept {
+    esc_t_ += h;
+    if (proof_ != Proof::kFailed && proof_ != Proof::kPassed &&
+        esc_t_ >= cfg_.brake_proof_timeout) {
+      if (phase_ == FallPhase::kBraking) {
+        // Still braking (EM2 never stopped): the hand-over, where the lowering runs.
+        phase_ = FallPhase::kHandOver;
+        phase_time_ = S(0);
+        w1_ref_ = check_ramp_ ? w1_esc_ : S(0);
+      }
+      fail_proof();
+    }
+    const bool lowered =
+        proof_ == Proof::kFailed && (support_t_ >= cfg_.rest_time || proof_t_ >= cfg_.lower_time);
+    if (!failed_ && lowered) failed_ = true;
+    if (!failed_) return;
+    o.brake_fault = true;
+    o.em1_velocity = S(0);
+    o.em2_torque = S(0);
+    o.em2_torque_request = S(0);
+    o.em2_feedforward = S(0);
+    o.em2_saturated = false;
+    o.v_ref = S(0);
+    o.brake_torque = cal_.max_torque();
+    o.brake_angle = cal_.angle_max;
   }
   // Escalation: EM2 at full torque against the downward motion (a hold with the known weight
   // and a stiff speed loop near rest), EM1 to rest as fast as its peak torque allows.
   // (HandOver ramps EM1 itself, at the same limit.)
-  void escalate(const FallArrestInput<S>& in, FallArrestOutput<S>& o, S h) noexcept {
+  void escalate(const FallArrestInput<S>& in, FallArrestOutput<S>& o, S h,
+                S v_target = S(0)) noexcept {
     if (phase_ == FallPhase::kBraking) o.em1_velocity = escalated_w1(in.w1, em1_limit_accel_ * h);
     const S hold = mass_ > S(0) ? mass_ * g_ * kin_.r / kin_.R2 : S(0);
-    const S k_stop = tau2_max_ / S(0.05);  // full torque at 5 cm/s downward beyond the hold
-    const S req = hold - k_stop * in.v0;
+    // Full torque at 5 cm/s downward beyond the hold, but no stiffer than the EM2 line alone
+    // (the strap slack, the patient on the floor) keeps stable at this period: `k r h / (R2
+    // I2) <= 0.5` (one period of delay); stiffer, EM2 chatters between its limits.
+    S k_stop = tau2_max_ / S(0.05);
+    const S k_line = h > S(0) ? S(0.5) * kin_.R2 * i2_ / (kin_.r * h) : k_stop;
+    if (k_line < k_stop) k_stop = k_line;
+    const S req = hold - k_stop * (in.v0 - v_target);
     o.em2_feedforward = hold;
     o.em2_torque_request = req;
     if (!is_finite(req)) {
@@ -709,9 +852,11 @@ class FallArrest {
     o.em2_saturated = o.em2_torque != req;
   }
   // The brake proof (HandOver, escalated): at rest (EM1's ramp at 0, |v0| < v_rest) for
-  // rest_time, EM2's torque ramps to 0 over brake_proof_time; moving brake_proof_distance from
-  // where it started fails the proof for good (EM2's full hold again), the end of the ramp
-  // passes it (EM2 at 0, the brake holds).
+  // rest_time, EM2's torque ramps to 0 over brake_proof_time; the end of the ramp passes it
+  // (EM2 at 0, the brake holds). Moving brake_proof_distance from where it started fails it
+  // for good: EM2 holds again at once and lowers the patient at lower_speed (the caller's
+  // target) until the patient is supported (lowering()); give_up() then ends the arrest in the
+  // fault.
   void prove_brake(const FallArrestInput<S>& in, FallArrestOutput<S>& o, S h) noexcept {
     switch (proof_) {
       case Proof::kNone: {
@@ -727,7 +872,7 @@ class FallArrest {
       case Proof::kRunning: {
         proof_t_ += h;
         if (!(std::abs(in.x0 - proof_x_) <= cfg_.brake_proof_distance)) {
-          proof_ = Proof::kFailed;
+          fail_proof();
           break;
         }
         const S k = S(1) - proof_t_ / cfg_.brake_proof_time;
@@ -743,8 +888,34 @@ class FallArrest {
         o.em2_torque = S(0);
         break;
       case Proof::kFailed:
+        lowering(in, h);
         break;
     }
+  }
+  void fail_proof() noexcept {
+    proof_ = Proof::kFailed;
+    proof_t_ = S(0);
+    lower_x_ = x_last_;
+  }
+  // Lowering: the speed that follows a position reference descending at lower_speed from where
+  // the proof failed (the line's dry friction would hold a speed loop alone), within
+  // [-5 lower_speed, 0].
+  S lower_target(S x0) noexcept {
+    if (!is_finite(x0)) return -cfg_.lower_speed;
+    const S v = -cfg_.lower_speed + (lower_x_ - x0) / S(0.2);
+    const S lo = S(-5) * cfg_.lower_speed;
+    return v < lo ? lo : (v > S(0) ? S(0) : v);
+  }
+  // Lowering after a failed proof: the patient counts as supported once, for rest_time, the
+  // strap force stays below a quarter of the weight, or the output stalls 5 cm above its
+  // reference (something below carries the patient and the line's friction holds the rest).
+  void lowering(const FallArrestInput<S>& in, S h) noexcept {
+    proof_t_ += h;
+    lower_x_ -= cfg_.lower_speed * h;
+    if (in.force_new && is_finite(in.force)) supported_ = in.force < S(0.25) * mass_ * g_;
+    const bool stalled = is_finite(in.x0) && in.x0 - lower_x_ > S(0.05) && is_finite(in.v0) &&
+                         std::abs(in.v0) < cfg_.v_rest;
+    support_t_ = (supported_ || stalled) ? support_t_ + h : S(0);
   }
   // In Braking EM1's reference is its downward speed: on escalation it starts from the
   // measured speed (or that reference) and ramps to rest.
@@ -780,6 +951,7 @@ class FallArrest {
   }
 
   FallArrestConfig<S> cfg_;
+  TanhFriction<S> friction_;  // the EM2 line's friction (brake check)
   BrakeLaw<S> law_;
   Kinematics<S> kin_;
   BrakeCalibration<S> cal_;
@@ -788,6 +960,8 @@ class FallArrest {
   S em1_speed_;
   S em1_max_accel_;
   S em1_limit_accel_;  // EM1's peak torque over its inertia [rad/s^2]
+  S line_mass_;        // EM2 line's inertia reflected to the strap, `I2 (R2/r)^2` [kg]
+  S i2_;               // EM2 line's inertia [kg m^2]
   S g_;
   BrakeCheck check_{};
   bool check_ramp_ = false;  // escalation: EM1's ramp started
@@ -796,6 +970,12 @@ class FallArrest {
   S proof_t_ = S(0);            // its timer [s]
   S proof_x_ = S(0);            // the output position where it started [m]
   S w1_esc_ = S(0);             // escalation: EM1's ramp [rad/s]
+  S esc_t_ = S(0);              // time since the escalation [s]
+  bool supported_ = false;      // lowering: the last load-cell sample shows the patient supported
+  S support_t_ = S(0);          // ... for this long [s]
+  S lower_x_ = S(0);            // lowering: the position reference [m]
+  S x_last_ = S(0);             // the last finite output position [m]
+  bool failed_ = false;         // the arrest gave up (brake_fault)
   FallPhase phase_ = FallPhase::kIdle;
   S t_ = S(0);
   S phase_time_ = S(0);

@@ -417,7 +417,7 @@ class LiftController {
       ac.detector = cfg.detector;
       ac.predictive = cfg.predictive;
       assistance_ = AssistanceMode<S>(ac, cfg.force, model_, cfg.brake);
-      arrest_ = FallArrestMode<S>(cfg.arrest, cfg.actuator, cfg.brake, model_);
+      arrest_ = FallArrestMode<S>(cfg.arrest, cfg.actuator, cfg.brake, model_, cfg.force.friction);
       typename RecoveryLoop<S>::Config rc;
       rc.speed = cfg.recovery_speed;
       rc.gain = cfg.recovery_gain;
@@ -628,6 +628,16 @@ class LiftController {
       }
     }
     status_.saturation |= o.saturation;
+    if (fsm_.mode() == Mode::kFallArrest && arrest_.last().brake_fault) {
+      // The arrest gave up after an escalation: latch brake_ineffective, the safe command.
+      SafetyFault f;
+      f.cause = FaultCause::kBrakeIneffective;
+      f.value = static_cast<float>(arrest_.arrest().brake_check_value());
+      f.limit = static_cast<float>(arrest_.arrest().brake_check_limit());
+      safety_.raise(f);
+      apply(Event::kFaultRaised, in, op);
+      return safe_command(cfg_.brake);
+    }
     if (o.has_event) {
       const FsmOutcome t = apply(o.event, in, op);
       // A detected fall is acted on in the period it is detected.

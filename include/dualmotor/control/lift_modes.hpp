@@ -398,9 +398,11 @@ class FallArrestMode {
   FallArrestMode() noexcept
       : arrest_(FallArrestConfig<S>{}, prototype_params<S>(), BrakeCalibration<S>{}) {}
   /// The block for the actuator `p`, calibration `cal` and the model's planner configuration.
+  /// `em2_friction` is the EM2 line's friction model (the brake check counts it out).
   FallArrestMode(const FallArrestConfig<S>& cfg, const ActuatorParams<S>& p,
-                 const BrakeCalibration<S>& cal, const LiftModel<S>& model) noexcept
-      : arrest_(cfg, p, cal, model.planner) {}
+                 const BrakeCalibration<S>& cal, const LiftModel<S>& model,
+                 const TanhFriction<S>& em2_friction = TanhFriction<S>{}) noexcept
+      : arrest_(cfg, p, cal, model.planner, em2_friction) {}
 
   /// Entry: detection speed `v_detect` [m/s] at height `x_det` [m], `lost` [m] already lost
   /// since the onset, patient mass `mass` [kg] (<= 0: unknown).
@@ -420,6 +422,8 @@ class FallArrestMode {
     fi.w1 = in.m->w1;
     fi.w2 = in.m->w2;
     fi.x0 = in.x0;
+    fi.force = in.m->force;
+    fi.force_new = in.force_new;
     fi.servo = in.servo;
     last_ = arrest_.step(fi, in.h);
     if (last_.em2_saturated) o.saturation |= kSatArrestEm2;

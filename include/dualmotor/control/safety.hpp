@@ -39,6 +39,8 @@ enum class FaultCause : std::uint8_t {
   kEm1Tracking = 14,      ///< EM1 does not follow its velocity command (driver silently off,
                           ///< lost torque): |w1 - command| [rad/s] beyond the tolerance
   kStrapSlack = 15,       ///< Assistance: the strap went slack (value = force [N], limit N)
+  kBrakeIneffective = 16,  ///< FallArrest: after an escalation the brake did not prove to hold
+                           ///< (value = brake force seen [N], limit = force required [N])
 };
 
 /// Name of a fault cause.
@@ -76,6 +78,8 @@ constexpr const char* to_string(FaultCause c) noexcept {
       return "em1_tracking";
     case FaultCause::kStrapSlack:
       return "strap_slack";
+    case FaultCause::kBrakeIneffective:
+      return "brake_ineffective";
   }
   return "?";
 }
@@ -195,6 +199,11 @@ struct SafetyFault {
                              fv, fl);
       case FaultCause::kStrapSlack:
         return std::snprintf(buf, size, "strap slack in Assistance: %.1f N below %.1f N", fv, fl);
+      case FaultCause::kBrakeIneffective:
+        return std::snprintf(buf, size,
+                             "brake ineffective in a fall: %.0f N of braking seen where %.0f N "
+                             "was required; the brake did not prove to hold",
+                             fv, fl);
     }
     return std::snprintf(buf, size, "unknown fault");
   }

@@ -127,6 +127,48 @@ TEMPLATE_TEST_CASE("predict_stop matches a fine-step integration of the lagged f
   CHECK(stopped > n / 2);
 }
 
+TEMPLATE_TEST_CASE(
+    "a profile without a ramp (rate 0, NaN or negative) never counts on its final force",
+    "[arrest][oracle]", float, double) {
+  // Oracle: constant force after the dead time, so the stop is the closed form
+  // s = u t_h - d t_h^2 / 2 + (u - d t_h)^2 / (2 d_end) (d = (f - W) / M per piece).
+  using S = TestType;
+  const S W = S(700), M = S(80), u = S(1.2), t_h = S(0.05);
+  const S f_hold = S(1100), f_final = S(2500);
+  auto closed = [&](double f_end) {
+    const double d_h = (double(f_hold) - double(W)) / double(M);
+    const double d_e = (f_end - double(W)) / double(M);
+    const double u1 = double(u) - d_h * double(t_h);
+    return double(u) * double(t_h) - 0.5 * d_h * double(t_h) * double(t_h) + u1 * u1 / (2 * d_e);
+  };
+  const S nan = std::numeric_limits<S>::quiet_NaN();
+  for (S rate : {S(0), nan, S(-5e4)}) {
+    INFO("rate " << rate);
+    ForceProfile<S> p{f_hold, t_h, f_final, rate};
+    // Rate 0 keeps f_hold; NaN/negative: the smaller force (here f_hold too).
+    StopPrediction<S> got = dualmotor::predict_stop(u, W, M, p);
+    REQUIRE(got.stops);
+    CHECK(double(got.distance) == Approx(closed(double(f_hold))).epsilon(1e-5));
+    // A ramp down that never happens: rate 0 keeps the higher f_hold, NaN counts f_final.
+    p = ForceProfile<S>{f_final, t_h, f_hold, rate};
+    got = dualmotor::predict_stop(u, W, M, p);
+    REQUIRE(got.stops);
+    const double d_h = (double(f_final) - double(W)) / double(M);
+    const double u1 = double(u) - d_h * double(t_h);
+    const double f_end = rate == S(0) ? double(f_final) : double(f_hold);
+    const double want = double(u) * double(t_h) - 0.5 * d_h * double(t_h) * double(t_h) +
+                        u1 * u1 / (2 * (f_end - double(W)) / double(M));
+    CHECK(double(got.distance) == Approx(want).epsilon(1e-5));
+    // Held below the weight without a ramp: it never stops (was: a stop at f_final).
+    p = ForceProfile<S>{S(600), t_h, f_final, rate};
+    CHECK_FALSE(dualmotor::predict_stop(u, W, M, p).stops);
+  }
+  // The ramp itself is unchanged: an infinite rate is a step to f_final after the dead time.
+  const ForceProfile<S> step{f_hold, t_h, f_final, std::numeric_limits<S>::infinity()};
+  CHECK(double(dualmotor::predict_stop(u, W, M, step).distance) ==
+        Approx(closed(double(f_final))).epsilon(1e-5));
+}
+
 TEMPLATE_TEST_CASE("with no dead time and an infinite rate the distance is v^2/(2a)", "[arrest]",
                    float, double) {
   using S = TestType;

@@ -112,7 +112,7 @@ TEST_CASE("every field of every field list is written and read back", "[robot]")
   int k = 0, lift_leaves = 0, sim_leaves = 0;
   perturb(r.lift, k, lift_leaves);
   perturb(r.sim, k, sim_leaves);
-  CHECK(lift_leaves == 156);  // update when a field list grows
+  CHECK(lift_leaves == 159);  // update when a field list grows
   CHECK(sim_leaves == 109);
   const std::string text = robot_to_json(r);
   // Every leaf appears in the file once: count the "key": value pairs that are not objects.

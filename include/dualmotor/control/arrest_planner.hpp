@@ -47,7 +47,9 @@ struct StopPrediction {
 };
 
 /// Closed-form stopping distance of `M du/dt = weight - F(t)` from downward speed `speed_down`
-/// (>= 0) under the piecewise profile `p` (constant, linear ramp, constant).
+/// (>= 0) under the piecewise profile `p` (constant, linear ramp, constant). A profile whose
+/// rate is 0 keeps `f_hold` for good; a NaN or negative rate counts the smaller of `f_hold`
+/// and `f_final` after the dead time.
 ///
 /// Per piece the deceleration is constant or linear in time, so the speed is linear or quadratic
 /// and the distance a polynomial; the first zero of the speed is found with the numerically
@@ -105,8 +107,15 @@ StopPrediction<S> predict_stop(S speed_down, S weight, S inertial_mass,
       t += tB;
     }
   }
-  // Piece C: constant f_final.
-  const S dC = (p.f_final - weight) / M;
+  // Piece C: constant f_final, which a profile without a ramp never reaches: rate 0 keeps
+  // f_hold for good; a rate that is not a number or negative (no valid ramp) counts the
+  // smaller of the two (never more force than is sure).
+  S f_end = p.f_final;
+  if (!(p.rate > S(0)) && df != S(0)) {
+    const S lower = p.f_hold < p.f_final ? p.f_hold : p.f_final;
+    f_end = p.rate == S(0) ? p.f_hold : lower;
+  }
+  const S dC = (f_end - weight) / M;
   if (!(u > S(0))) {
     out.distance = s;
     out.time = t;

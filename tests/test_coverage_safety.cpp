@@ -124,6 +124,143 @@ TEMPLATE_TEST_CASE("fall detector: a non-finite or non-positive period adds no d
 }
 
 // --------------------------------------------------------------------------------------------
+// FallArrest: the brake check's escalation and its bounded end (block on its own)
+
+// Escalates a 70 kg arrest whose brake does nothing: the patient keeps accelerating downward
+// (9 m/s^2) while the servo estimate closes; returns the time stepped [s]. (A constant speed
+// would be a patient held by some force, which the check counts as braking.)
+template <typename S>
+S escalate_stuck(FallArrest<S>& fa, S dt) {
+  fa.start(S(-1.0), S(70));
+  S t = S(0);
+  for (int i = 0; i < 500 && !fa.brake_ineffective(); ++i) {
+    fa.step(falling(S(-1.0) - S(9) * t), dt);
+    t += dt;
+  }
+  return t;
+}
+
+TEMPLATE_TEST_CASE(
+    "fall arrest: an escalated arrest whose proof fails lowers with EM2, then the safe command",
+    "[coverage][fall][arrest]", float, double) {
+  using S = TestType;
+  Arrest<S> a;
+  REQUIRE(a.cfg.brake_check);  // on by default
+  const S dt = S(0.004);
+  FallArrest<S> fa = a.make();
+  const S t_alarm = escalate_stuck(fa, dt);
+  REQUIRE(fa.brake_ineffective());
+  // The first window ends after the estimate's travel, the servo delay and one window.
+  const S travel = (a.cal.angle_max - a.cal.angle_open) / a.cal.servo.max_speed;
+  CHECK(t_alarm <= travel + a.cal.servo.delay + a.cfg.brake_check_delay + S(2) * dt);
+  CHECK(fa.brake_check_value() < fa.brake_check_limit());
+  // At rest (EM2 stopped, output still): the hand-over, EM1 to rest, then the proof.
+  FallArrestInput<S> rest = falling(S(0), S(0), S(0));
+  int i = 0;
+  for (; i < 200 && fa.brake_proof() != 1; ++i) {
+    const FallArrestOutput<S> o = fa.step(rest, dt);
+    CHECK(!o.brake_fault);
+  }
+  REQUIRE(fa.brake_proof() == 1);
+  CHECK(fa.phase() == FallPhase::kHandOver);
+  // The output moves 6 mm while EM2 lets go: the proof fails, EM2 holds again at once.
+  rest.x0 = S(-0.006);
+  FallArrestOutput<S> o = fa.step(rest, dt);
+  CHECK(fa.brake_proof() == 2);
+  CHECK(o.em2_torque > S(0));  // the hold (70 kg: 1.53 N m), no longer ramped down
+  CHECK(!o.brake_fault);
+  o = fa.step(rest, dt);
+  CHECK(o.v_ref < S(0));  // lowering
+  CHECK(o.em2_torque > S(0));
+  // A load-cell sample of the patient still hanging keeps the lowering going; one showing the
+  // patient supported (below a quarter of the weight) for rest_time ends it in the fault.
+  rest.force_new = true;
+  rest.force = S(600);
+  o = fa.step(rest, dt);
+  CHECK(!o.brake_fault);
+  rest.force = S(100);
+  int k = 0;
+  for (; k < 100 && !o.brake_fault; ++k) o = fa.step(rest, dt);
+  CHECK(k * dt >= a.cfg.rest_time - dt);
+  CHECK(k * dt <= a.cfg.rest_time + S(2) * dt);
+  REQUIRE(o.brake_fault);
+  CHECK(fa.brake_fault());
+  // The safe command from then on, latched, whatever comes.
+  for (int j = 0; j < 50; ++j) {
+    o = fa.step(falling(S(-1.0)), dt);
+    CHECK(o.brake_fault);
+    CHECK(o.em2_torque == S(0));
+    CHECK(o.em1_velocity == S(0));
+    CHECK(o.brake_angle == a.cal.angle_max);
+    CHECK(o.brake_torque == a.cal.max_torque());
+  }
+  CHECK(fa.phase() != FallPhase::kStopped);  // never handed over as a held arrest
+}
+
+TEMPLATE_TEST_CASE(
+    "fall arrest: after an escalation the end is bounded by brake_proof_timeout + lower_time",
+    "[coverage][fall][arrest]", float, double) {
+  using S = TestType;
+  Arrest<S> a;
+  a.cfg.brake_proof_timeout = S(1);
+  a.cfg.lower_time = S(2);
+  const S dt = S(0.004);
+  FallArrest<S> fa = a.make();
+  escalate_stuck(fa, dt);
+  REQUIRE(fa.brake_ineffective());
+  // Never at rest (still sinking at 0.2 m/s, EM2 spinning): no proof; no load-cell sample, the
+  // output keeps up with the lowering's reference: only the two bounds end it.
+  FallArrestInput<S> in = falling(S(-0.2), S(0), S(50));
+  S t = S(0), t_failed = S(-1);
+  FallArrestOutput<S> o;
+  for (int i = 0; i < 2000 && !o.brake_fault; ++i) {
+    in.x0 = -S(0.2) * t;
+    o = fa.step(in, dt);
+    t += dt;
+    if (t_failed < S(0) && fa.brake_proof() == 2) t_failed = t;
+  }
+  REQUIRE(o.brake_fault);
+  CHECK(t_failed == Approx(double(a.cfg.brake_proof_timeout)).margin(2.0 * double(dt)));
+  CHECK(fa.phase() == FallPhase::kHandOver);  // the lowering ran in the hand-over
+  CHECK(t == Approx(double(a.cfg.brake_proof_timeout + a.cfg.lower_time)).margin(3.0 * double(dt)));
+  CHECK(o.em2_torque == S(0));
+  // A stalled output (5 cm above the lowering's reference, at rest) also counts as supported:
+  // the proof fails (6 mm), then the output stays where it is.
+  FallArrest<S> st = a.make();
+  escalate_stuck(st, dt);
+  FallArrestInput<S> still = falling(S(0), S(0), S(0));
+  for (int j = 0; j < 200 && st.brake_proof() != 1; ++j) st.step(still, dt);
+  REQUIRE(st.brake_proof() == 1);
+  still.x0 = S(-0.006);
+  int n = 0;
+  for (; n < 5000 && !st.step(still, dt).brake_fault; ++n) {
+  }
+  CHECK(st.brake_proof() == 2);
+  // The reference runs 5 cm below at lower_speed, then rest_time.
+  const double want = 0.05 / double(a.cfg.lower_speed) + double(a.cfg.rest_time);
+  CHECK(double(n * dt) == Approx(want).margin(3.0 * double(dt)));
+  // A non-finite speed at a window's end counts as falling at g: escalation.
+  FallArrest<S> nf = a.make();
+  nf.start(S(-1.0), S(70));
+  for (int j = 0; j < 500 && !nf.brake_ineffective(); ++j) {
+    nf.step(falling(j > 60 ? S(kNaN) : S(-1.0)), dt);
+  }
+  CHECK(nf.brake_ineffective());
+  // Unknown mass: no check.
+  FallArrest<S> um = a.make();
+  um.start(S(-1.0), S(-1));
+  for (int j = 0; j < 300; ++j) um.step(falling(S(-1.0)), dt);
+  CHECK(!um.brake_ineffective());
+  // Off: no check.
+  Arrest<S> off;
+  off.cfg.brake_check = false;
+  FallArrest<S> fo = off.make();
+  fo.start(S(-1.0), S(70));
+  for (int j = 0; j < 300; ++j) fo.step(falling(S(-1.0)), dt);
+  CHECK(!fo.brake_ineffective());
+}
+
+// --------------------------------------------------------------------------------------------
 // FallArrest: start()'s defaults, the Idle and Stopped holds, the period guard
 
 TEMPLATE_TEST_CASE("fall arrest: a non-finite or upward detection speed arrests as from -0.9 m/s",

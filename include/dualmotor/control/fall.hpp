@@ -5,6 +5,7 @@
 /// `tau_B = (r/R2) m (g + a_d)`, EM2's speed loop `tau2 = k (v_ref - v0)`, and the arrest
 /// sequence (brake + EM2 + EM1 downward, then hand-over to EM1 in HF, then standstill).
 
+#include <cstddef>
 #include <cstdint>
 
 #include "dualmotor/control/arrest_planner.hpp"
@@ -495,6 +496,15 @@ class FallArrest {
   /// One period. @rt_safe
   FallArrestOutput<S> step(const FallArrestInput<S>& in, S dt) noexcept {
     FallArrestOutput<S> o;
+    step(in, dt, o);
+    return o;
+  }
+  /// One period, written into `o` (no output built and copied per period; step(in, dt) is
+  /// this into a fresh output). Every member is written except the plan under the paper law,
+  /// which the law never writes: `o` must then hold a default plan (a fresh output, or any
+  /// earlier output of this law). @rt_safe
+  void step(const FallArrestInput<S>& in, S dt, FallArrestOutput<S>& o) noexcept {
+    clear_output(o);
     const S h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
     const FallPhase before = phase_;
     switch (phase_) {
@@ -616,7 +626,6 @@ class FallArrest {
     o.phase = phase_;
     o.phase_changed = phase_ != before;
     o.brake_ineffective = check_.escalated;
-    return o;
   }
   /// Current phase.
   FallPhase phase() const noexcept { return phase_; }
@@ -642,6 +651,39 @@ class FallArrest {
   int brake_proof() const noexcept { return static_cast<int>(proof_); }
 
  private:
+  // step(): every member of `o` to its default, the plan only where this period does not
+  // write it (the planner writes it in Braking; the paper law never does).
+  void clear_output(FallArrestOutput<S>& o) const noexcept {
+    o.em1_velocity = S(0);
+    o.em2_torque = S(0);
+    o.em2_torque_request = S(0);
+    o.em2_feedforward = S(0);
+    o.brake_torque_estimate = S(0);
+    o.brake_torque = S(0);
+    o.brake_angle = S(0);
+    o.v_ref = S(0);
+    o.phase = FallPhase::kIdle;
+    o.phase_changed = false;
+    o.em2_saturated = false;
+    o.brake_saturated = false;
+    if (cfg_.method == ArrestLaw::kPlanner && phase_ != FallPhase::kBraking) o.plan = {};
+    o.brake_ineffective = false;
+    // The members written above must be all of them (a member added must be cleared here).
+    struct Members {
+      S a, b, c, d, e, f, g, h;
+      FallPhase phase;
+      bool changed, em2, brake;
+      ArrestPlan<S> plan;
+      bool ineffective;
+    };
+    static_assert(
+        sizeof(FallArrestOutput<S>) == sizeof(Members) &&
+            offsetof(FallArrestOutput<S>, v_ref) == offsetof(Members, h) &&
+            offsetof(FallArrestOutput<S>, plan) == offsetof(Members, plan) &&
+            offsetof(FallArrestOutput<S>, brake_ineffective) == offsetof(Members, ineffective),
+        "FallArrestOutput's members changed: update FallArrest::clear_output()");
+  }
+
   // The brake check's state (one arrest).
   struct BrakeCheck {
     bool engaged = false;    // the estimate reached the law's torque

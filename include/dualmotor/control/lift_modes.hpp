@@ -8,6 +8,7 @@
 /// here too: BrakeEngage (close the brake, then hand EM2's torque over), RampLimiter (the
 /// unloading-force set-point) and RecoveryLoop (the position loop back to the detection height).
 
+#include <cstddef>
 #include <cstdint>
 
 #include "dualmotor/actuator.hpp"
@@ -291,27 +292,22 @@ class AssistanceMode {
 
   /// One period. Event kFallDetected when a fall is detected. @rt_safe
   ModeOutput<S> step(const ModeInput<S>& in) noexcept {
-    ModeOutput<S> o;
     const Measurements<S>& m = *in.m;
     if (detect(in)) {
+      ModeOutput<S> o;
       o.has_event = true;
       o.event = Event::kFallDetected;
       return o;
     }
     const S target = clamp(in.force_target, S(0), hs_capacity_);
     const S fd = st_.force.step(target, cfg_.unloading_rate, in.h);
-    Command<S>& c = o.command;
-    c.em1_mode = Em1Mode::kVelocity;
-    c.brake_angle = cal_.angle_open;
-    c.brake_torque = S(0);
     if (st_.releasing) {
-      c.em2_torque = kin_.tau2_for_force(fd);
-      c.em1_velocity = S(0);
+      const S em2 = kin_.tau2_for_force(fd);
       if (in.servo != nullptr && in.servo->angle() <= cal_.angle_contact) {
         st_.releasing = false;
         force_.reset();
       }
-      return o;
+      return output(S(0), em2, kSatNone);
     }
     ForceControlInput<S> fi;
     fi.force_desired = fd;
@@ -323,12 +319,9 @@ class AssistanceMode {
     fi.w1 = m.w1;
     fi.w2 = m.w2;
     const ForceControlOutput<S> f = force_.step(fi, in.h);
-    if (f.saturated) o.saturation |= kSatForceController;
     st_.friction_torque = f.friction_torque;
     st_.feedback_force = f.feedback_force;
-    c.em2_torque = f.em2_torque;
-    c.em1_velocity = f.em1_velocity;
-    return o;
+    return output(f.em1_velocity, f.em2_torque, f.saturated ? kSatForceController : kSatNone);
   }
 
   /// The last detection (valid once detected).
@@ -339,6 +332,35 @@ class AssistanceMode {
   const State& state() const noexcept { return st_; }
 
  private:
+  // The block's output without an event: EM1 in velocity mode at `w1`, EM2 at `em2`, the
+  // brake open. Every member given, in order (no zero fill of the output first: a memset call
+  // per period with -Os).
+  ModeOutput<S> output(S w1, S em2, std::uint32_t saturation) const noexcept {
+    struct CommandMembers {
+      Em1Mode mode;
+      S w1, t1, t2, tb, angle;
+    };
+    struct OutputMembers {
+      CommandMembers c;
+      std::uint32_t saturation;
+      bool has_event;
+      Event event;
+    };
+    static_assert(sizeof(Command<S>) == sizeof(CommandMembers) &&
+                      offsetof(Command<S>, em1_velocity) == offsetof(CommandMembers, w1) &&
+                      offsetof(Command<S>, em1_torque) == offsetof(CommandMembers, t1) &&
+                      offsetof(Command<S>, em2_torque) == offsetof(CommandMembers, t2) &&
+                      offsetof(Command<S>, brake_torque) == offsetof(CommandMembers, tb) &&
+                      offsetof(Command<S>, brake_angle) == offsetof(CommandMembers, angle) &&
+                      sizeof(ModeOutput<S>) == sizeof(OutputMembers) &&
+                      offsetof(ModeOutput<S>, saturation) == offsetof(OutputMembers, saturation) &&
+                      offsetof(ModeOutput<S>, has_event) == offsetof(OutputMembers, has_event) &&
+                      offsetof(ModeOutput<S>, event) == offsetof(OutputMembers, event),
+                  "Command's or ModeOutput's members changed: update AssistanceMode::output()");
+    return ModeOutput<S>{Command<S>{Em1Mode::kVelocity, w1, S(0), em2, S(0), cal_.angle_open},
+                         saturation, false, Event::kStop};
+  }
+
   bool detect(const ModeInput<S>& in) noexcept {
     const Measurements<S>& m = *in.m;
     if (cfg_.detector_kind == FallDetectorKind::kPredictive) {
@@ -421,7 +443,7 @@ class FallArrestMode {
     fi.w2 = in.m->w2;
     fi.x0 = in.x0;
     fi.servo = in.servo;
-    last_ = arrest_.step(fi, in.h);
+    arrest_.step(fi, in.h, last_);  // in place: last_ holds the law's plan (see FallArrest)
     if (last_.em2_saturated) o.saturation |= kSatArrestEm2;
     if (last_.brake_saturated) o.saturation |= kSatBrakeLaw;
     if (last_.brake_ineffective) o.saturation |= kSatBrakeIneffective;

@@ -5,6 +5,7 @@
 /// until an operator reset that is accepted only once the cause is gone, and defines the safe
 /// command (brake closed, EM1 holding at zero speed, EM2 torque zero; never "all off").
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -356,7 +357,11 @@ class SafetyMonitor {
         spike_w_{cfg.spike_speed * p.R1 / p.r, cfg.spike_speed * p.R2 / p.r},
         mismatch_w_{cfg.mismatch_fraction * p.em1.no_load_speed(),
                     cfg.mismatch_fraction * p.em2.no_load_speed()},
-        track_w1_(cfg.em1_tracking_fraction * p.em1.no_load_speed()) {}
+        track_w1_(cfg.em1_tracking_fraction * p.em1.no_load_speed()),
+        force_min_(-cfg.force_margin),
+        force_fast_max_(force_max_),
+        enc_window_(static_cast<std::uint64_t>(tolerance_ + enc_max_age_)),
+        force_window_(static_cast<std::uint64_t>(tolerance_ + max_age_)) {}
   /// Clears the latch and the history (power-up).
   void reset() noexcept {
     latched_ = SafetyFault{};
@@ -448,7 +453,24 @@ class SafetyMonitor {
   }
   /// Checks this period and latches the first fault; returns the latched fault. @rt_safe
   const SafetyFault& step(const Measurements<S>& m, S dt) noexcept {
-    current_ = check(m, dt);
+    // History first (so that staleness keeps being tracked while a fault is latched). The
+    // history follows the latest values, so a clock discontinuity (backwards, or a jump forward
+    // by more than max_time_jump) faults in the period it happens and healthy periods
+    // afterwards let a reset through (no permanent fault after one wild timestamp). All time
+    // arithmetic is on integer ticks; only differences reach the scalar type.
+    const Tick step = tick_diff(m.time, last_time_);
+    const bool have_step = have_time_;
+    last_time_ = m.time;
+    have_time_ = true;
+    enc_repeats_ = (have_enc_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
+    last_enc_ = m.encoder_stamp;
+    have_enc_ = true;
+    if (!(dt == dt_s_)) set_period(dt);
+    if (passes(m, dt, step, have_step)) {
+      if (current_.active()) current_ = SafetyFault{};
+      return latched_;
+    }
+    current_ = check(m, dt, step, have_step);
     if (current_.active() && !latched_.active()) latched_ = current_;
     return latched_;
   }
@@ -492,6 +514,9 @@ class SafetyMonitor {
   void set_force_full_scale(S full_scale) noexcept {
     sat_scale_ = is_finite(full_scale) && full_scale > S(0) ? full_scale
                                                             : std::numeric_limits<S>::infinity();
+    // passes(): a reading at most this is below the full scale and not above force_max_.
+    const S below = std::nextafter(sat_scale_, -std::numeric_limits<S>::infinity());
+    force_fast_max_ = below < force_max_ ? below : force_max_;
   }
   /// Whether a saturated reading (within 1 % above the full scale: a cell at saturation reads
   /// its full scale) is `tolerated` this period (Transfer: the controller refuses upward motion
@@ -509,22 +534,51 @@ class SafetyMonitor {
     return s;
   }
 
-  SafetyFault check(const Measurements<S>& m, S dt) noexcept {
+  // The period `dt` changed: its ticks, and passes()'s window for the step of `time`: within
+  // max_time_skew of the period, not backwards, not beyond max_time_jump.
+  void set_period(S dt) noexcept {
+    dt_s_ = dt;
+    dt_ticks_ = to_ticks(dt);
+    Tick lo = dt_ticks_ - max_skew_;
+    Tick hi = dt_ticks_ + max_skew_;
+    if (lo < 0) lo = 0;
+    if (hi > max_jump_) hi = max_jump_;
+    step_lo_ = static_cast<std::uint64_t>(lo);
+    step_span_ = static_cast<std::uint64_t>(hi - lo);
+    period_fast_ = dt >= cfg_.dt_min && dt <= cfg_.dt_max && lo <= hi;
+  }
+  // True only if every check of check() passes (then it would return no fault), in fewer
+  // tests: each integer window [lo, hi] as one unsigned comparison `x - lo <= hi - lo`, the
+  // speed and force limits as one window each. False whenever one may fail (check() then
+  // finds which). `step`, `have_step`: the step of `time` since the last period, if any.
+  DUALMOTOR_ALWAYS_INLINE bool passes(const Measurements<S>& m, S dt, Tick step,
+                                      bool have_step) const noexcept {
+    using U = std::uint64_t;
+    // x - x is 0 for a finite x and NaN otherwise.
+    const S z = ((m.theta1 - m.theta1) + (m.theta2 - m.theta2)) + ((m.w1 - m.w1) + (m.w2 - m.w2)) +
+                ((m.force - m.force) + (dt - dt));
+    // dt_s_ == dt here; period_fast_: dt within [dt_min, dt_max] and the window not empty.
+    if (!(z == S(0)) || m.faults != kFaultNone || !have_step || !period_fast_) return false;
+    // 0 <= step <= max_jump_ and |step - dt_ticks_| <= max_skew_
+    if (static_cast<U>(step) - step_lo_ > step_span_) return false;
+    // -clock_tolerance <= time - stamp <= max age (no stamp in the future, none too old)
+    if (m.encoder_stamp == kNoStamp || m.force_stamp == kNoStamp) return false;
+    const U tol = static_cast<U>(tolerance_);
+    if (static_cast<U>(tick_diff(m.time, m.encoder_stamp)) + tol > enc_window_) return false;
+    if (static_cast<U>(tick_diff(m.time, m.force_stamp)) + tol > force_window_) return false;
+    // |w2| <= w2_max_ <= w2_down_limit()
+    if (!(std::abs(m.w1) <= w1_max_ && std::abs(m.w2) <= w2_max_)) return false;
+    // force_fast_max_ < the full scale and <= force_max_
+    if (!(m.force >= force_min_ && m.force <= force_fast_max_)) return false;
+    return !sc_.fault.active() && enc_repeats_ < cfg_.encoder_stale_periods;
+  }
+
+  // The ordered search for the period's first failing check (step() calls it when passes()
+  // does not pass); no fault when all pass.
+  SafetyFault check(const Measurements<S>& m, S dt, Tick step, bool have_step) const noexcept {
     using F = MeasurementField;
-    // History first (so that staleness keeps being tracked while a fault is latched). The
-    // history follows the latest values, so a clock discontinuity (backwards, or a jump forward
-    // by more than max_time_jump) faults in the period it happens and healthy periods
-    // afterwards let a reset through (no permanent fault after one wild timestamp). All time
-    // arithmetic is on integer ticks; only differences reach the scalar type.
-    const Tick step = tick_diff(m.time, last_time_);
-    const bool time_back = have_time_ && step < 0;
-    const bool time_jump = have_time_ && step > max_jump_;
-    const bool have_step = have_time_;
-    last_time_ = m.time;
-    have_time_ = true;
-    enc_repeats_ = (have_enc_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
-    last_enc_ = m.encoder_stamp;
-    have_enc_ = true;
+    const bool time_back = have_step && step < 0;
+    const bool time_jump = have_step && step > max_jump_;
 
     // x - x is 0 for a finite x and NaN otherwise: one test for all six values; the ordered
     // search (the first non-finite field is reported) only when one is not finite.
@@ -548,11 +602,7 @@ class SafetyMonitor {
     if (time_back) return make_ticks(FaultCause::kClock, F::kTime, step, 0);
     if (time_jump) return make_ticks(FaultCause::kClock, F::kTime, step, max_jump_);
     if (have_step) {
-      if (!(dt == dt_s_)) {  // the period in ticks, converted when it changes
-        dt_s_ = dt;
-        dt_ticks_ = to_ticks(dt);
-      }
-      const Tick skew = step - dt_ticks_;
+      const Tick skew = step - dt_ticks_;  // dt_ticks_: to_ticks(dt) (step() converted it)
       if (skew > max_skew_ || skew < -max_skew_) {
         return make_ticks(FaultCause::kClock, F::kTime, skew, max_skew_);
       }
@@ -699,8 +749,13 @@ class SafetyMonitor {
   Tick last_time_ = 0;
   Tick last_enc_ = 0;
   int enc_repeats_ = 0;
-  S dt_s_ = S(0);      // check(): the last period [s] ...
-  Tick dt_ticks_ = 0;  // ... and to_ticks() of it
+  S dt_s_ = S(0);                            // the last period [s] ...
+  Tick dt_ticks_ = 0;                        // ... and to_ticks() of it
+  std::uint64_t step_lo_ = 0;                // ... passes()'s window for the step of `time` [ticks]
+  std::uint64_t step_span_ = 0;              // ... its width [ticks]
+  bool period_fast_ = false;                 // see set_period()
+  S force_min_, force_fast_max_;             // passes(): -force_margin; the force window's top [N]
+  std::uint64_t enc_window_, force_window_;  // passes(): tolerance_ + each maximum age
 };
 
 /// The safe command: brake closed at `cal.angle_max` (its torque as intent), EM1 in velocity

@@ -256,7 +256,11 @@ class LiftController {
     st.saturation = kSatNone;
     st.request_accepted = false;
     st.time = m.time;
-    if (!valid_) return unconfigured_step(m);
+    Command<S> c;  // the one returned object (built in the caller's return slot)
+    if (!valid_) {
+      c = unconfigured_step(m);
+      return c;
+    }
 
     ModeInput<S> in = inputs(m, op, dt);
 
@@ -302,11 +306,11 @@ class LiftController {
     in.mass = st_.mass;
     in.mass_valid = st_.mass_valid;
     in.force_target = st_.force_target;
-    Command<S> c = run_mode(in, op);
+    c = run_mode(in, op);
 
     // 5. The one output stage.
     if (fsm_.mode() == Mode::kFault) c = safe_command(cfg_.brake);
-    c = output_stage(c, in, op);
+    output_stage(c, in, op);
     servo_.step(c.brake_angle, in.h);
     st_.last_em2 = c.em2_torque;
     st_.last_w1 = c.em1_velocity;
@@ -641,8 +645,8 @@ class LiftController {
     return o.command;
   }
 
-  DUALMOTOR_ALWAYS_INLINE Command<S> output_stage(Command<S> c, const ModeInput<S>& in,
-                                                  const OperatorInput<S>& op) noexcept {
+  DUALMOTOR_ALWAYS_INLINE void output_stage(Command<S>& c, const ModeInput<S>& in,
+                                            const OperatorInput<S>& op) noexcept {
     // x - x is 0 for a finite x and NaN otherwise: one test for the five values.
     const S nf = ((c.em1_velocity - c.em1_velocity) + (c.em1_torque - c.em1_torque)) +
                  ((c.em2_torque - c.em2_torque) + (c.brake_torque - c.brake_torque)) +
@@ -656,18 +660,19 @@ class LiftController {
       if (fsm_.mode() != Mode::kFault) apply(Event::kFaultRaised, in, op);
       c = safe_command(cfg_.brake);
     }
+    // The values are finite here, so |x| > t is x > t || x < -t (for any t): one comparison.
     const S t2 = model_.em2_peak_torque;
-    if (c.em2_torque > t2 || c.em2_torque < -t2) {
+    if (std::abs(c.em2_torque) > t2) {
       c.em2_torque = clamp(c.em2_torque, -t2, t2);
       status_.saturation |= kSatEm2Torque;
     }
     const S w1 = model_.em1_no_load_speed;
-    if (c.em1_velocity > w1 || c.em1_velocity < -w1) {
+    if (std::abs(c.em1_velocity) > w1) {
       c.em1_velocity = clamp(c.em1_velocity, -w1, w1);
       status_.saturation |= kSatEm1Velocity;
     }
     const S t1 = model_.em1_peak_torque;
-    if (c.em1_torque > t1 || c.em1_torque < -t1) {
+    if (std::abs(c.em1_torque) > t1) {
       c.em1_torque = clamp(c.em1_torque, -t1, t1);
       status_.saturation |= kSatEm1Torque;
     }
@@ -681,7 +686,6 @@ class LiftController {
       status_.saturation |= kSatBrakeTorque;
     }
     c.em1_mode = Em1Mode::kVelocity;
-    return c;
   }
 
   // LiftStatus from the blocks. A block's part changes only in its own step or through

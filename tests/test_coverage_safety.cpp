@@ -1308,3 +1308,129 @@ TEST_CASE("fall arrest (planner): without a valid plan the hand-over ramps EM1 a
   const FallArrestOutput<double> o = fa.step(falling(-1.0), h);
   CHECK(o.em1_velocity == Approx(std::min(w0 + fa.em1_max_accel() * h, 0.0)));
 }
+
+namespace {
+
+// Independent oracle of SafetyMonitor::step()'s documented checks in their order (class
+// comment), for a second period at `m` after a healthy first one at time `t0` (encoder stamp
+// t0), with no screening fault and no fall allowance: the first failing check's cause.
+template <typename S>
+FaultCause expected_cause(const SafetyConfig<S>& c, const SafetyMonitor<S>& mon, S full_scale,
+                          bool tolerated, dualmotor::Tick t0, const Measurements<S>& m, S dt) {
+  using dualmotor::kNoStamp;
+  using dualmotor::Tick;
+  using dualmotor::to_ticks;
+  const auto fin = [](S x) { return std::isfinite(static_cast<double>(x)); };
+  if (!fin(m.theta1) || !fin(m.theta2) || !fin(m.w1) || !fin(m.w2) || !fin(m.force) || !fin(dt)) {
+    return FaultCause::kNonFinite;
+  }
+  if (m.faults != 0u) return FaultCause::kDeviceFault;
+  if (dt < c.dt_min || dt > c.dt_max) return FaultCause::kDtOutOfRange;
+  const Tick step = m.time - t0;  // small values: no wrap in this test
+  if (step < 0 || step > to_ticks(c.max_time_jump)) return FaultCause::kClock;
+  const Tick skew = step - to_ticks(dt);
+  const Tick max_skew = to_ticks(c.max_time_skew);
+  if (skew > max_skew || skew < -max_skew) return FaultCause::kClock;
+  const Tick tol = to_ticks(c.clock_tolerance);
+  if (m.encoder_stamp == kNoStamp || m.encoder_stamp - m.time > tol) return FaultCause::kClock;
+  if (m.force_stamp != kNoStamp && m.force_stamp - m.time > tol) return FaultCause::kClock;
+  if (std::abs(m.w1) > mon.w1_limit()) return FaultCause::kEm1Overspeed;
+  if (m.w2 > mon.w2_limit() || -m.w2 > mon.w2_limit()) return FaultCause::kEm2Overspeed;
+  if (m.force < -c.force_margin) return FaultCause::kForceLow;
+  if (m.force >= full_scale) {
+    if (!(m.force <= full_scale * S(1.01) && tolerated)) return FaultCause::kForceHigh;
+  } else if (m.force > mon.force_limit()) {
+    return FaultCause::kForceHigh;
+  }
+  if (m.time - m.encoder_stamp > to_ticks(c.encoder_max_age)) return FaultCause::kEncoderStale;
+  if (!(m.encoder_stamp > t0) && 1 >= c.encoder_stale_periods) return FaultCause::kEncoderStale;
+  if (m.force_stamp == kNoStamp) return FaultCause::kLoadCellStale;
+  if (m.time - m.force_stamp > to_ticks(c.load_cell_max_age)) return FaultCause::kLoadCellStale;
+  return FaultCause::kNone;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE(
+    "safety step: every check's boundary, alone and combined, gives the documented first cause",
+    "[coverage][safety]", float, double) {
+  // step() decides "all pass" with one combined test and searches the ordered checks only
+  // otherwise: each window's edges (one tick or one ulp inside and outside) and random
+  // combinations of them must give what the documented order gives.
+  using S = TestType;
+  using dualmotor::kNoStamp;
+  using dualmotor::Tick;
+  using dualmotor::to_ticks;
+  const auto p = dualmotor::prototype_params<S>();
+  const SafetyConfig<S> c;
+  const S inf = std::numeric_limits<S>::infinity();
+  const auto up = [inf](S x) { return std::nextafter(x, inf); };
+  const auto down = [inf](S x) { return std::nextafter(x, -inf); };
+  const SafetyMonitor<S> probe(c, p);
+  const S w1 = probe.w1_limit(), w2 = probe.w2_limit(), fmax = probe.force_limit();
+  const Tick tol = to_ticks(c.clock_tolerance), enc_age = to_ticks(c.encoder_max_age);
+  const Tick lc_age = to_ticks(c.load_cell_max_age), skew = to_ticks(c.max_time_skew);
+  const Tick jump = to_ticks(c.max_time_jump);
+  const S scales[] = {inf, S(2000), fmax, up(fmax), down(fmax)};
+  const S dts[] = {S(0.004), c.dt_min, down(c.dt_min), c.dt_max, up(c.dt_max), S(0.016)};
+  Rng rng(20261223u);
+  const int n = dualmotor::test::random_cases(20000);
+  int faults = 0;
+  for (int k = 0; k < n; ++k) {
+    const S dt = dts[rng.integer(0, 5)];
+    const Tick dt_ticks = to_ticks(dt);
+    const Tick steps[] = {
+        dt_ticks, dt_ticks - skew, dt_ticks - skew - 1, dt_ticks + skew, dt_ticks + skew + 1, 0, -1,
+        jump,     jump + 1};
+    const Tick encs[] = {0, -tol, -tol - 1, enc_age, enc_age + 1, dt_ticks};
+    const Tick lcs[] = {0, -tol, -tol - 1, lc_age, lc_age + 1, 5000};
+    const S w1s[] = {S(0), w1, -w1, up(w1), down(-w1)};
+    const S w2s[] = {S(0), w2, -w2, up(w2), down(-w2)};
+    const S full_scale = scales[rng.integer(0, 4)];
+    const S forces[] = {S(300),
+                        -c.force_margin,
+                        down(-c.force_margin),
+                        fmax,
+                        up(fmax),
+                        down(fmax),
+                        full_scale,
+                        down(full_scale),
+                        full_scale * S(1.01),
+                        up(full_scale * S(1.01))};
+    const bool tolerated = rng.integer(0, 1) == 1;
+    // Mostly healthy values, so that a single boundary is often the only failing check.
+    const auto pick = [&rng](int size) {
+      return rng.integer(0, 2) == 0 ? rng.integer(0, size - 1) : 0;
+    };
+    const Tick t0 = Tick(30) * 86400 * 1000000 + 4000 * rng.integer(0, 1000);
+    SafetyMonitor<S> mon(c, p);
+    mon.set_force_full_scale(full_scale);
+    mon.tolerate_force_saturation(tolerated);
+    Measurements<S> m0;
+    m0.time = t0;
+    m0.encoder_stamp = t0;
+    m0.force = S(300);
+    m0.force_stamp = t0;
+    REQUIRE_FALSE(mon.step(m0, S(0.004)).active());
+    Measurements<S> m;
+    m.time = t0 + steps[pick(9)];
+    m.encoder_stamp = m.time - encs[pick(6)];
+    m.force_stamp = rng.integer(0, 40) == 0 ? kNoStamp : m.time - lcs[pick(6)];
+    if (rng.integer(0, 40) == 0) m.encoder_stamp = kNoStamp;
+    m.w1 = w1s[pick(5)];
+    m.w2 = w2s[pick(5)];
+    m.force = forces[pick(10)];
+    if (rng.integer(0, 60) == 0) m.theta2 = std::numeric_limits<S>::quiet_NaN();
+    if (rng.integer(0, 60) == 0) m.faults = dualmotor::kFaultEm2Driver;
+    const FaultCause want = expected_cause(c, probe, full_scale, tolerated, t0, m, dt);
+    mon.step(m, dt);
+    INFO("case " << k << ": step " << m.time - t0 << ", enc " << m.time - m.encoder_stamp
+                 << ", force " << m.force << ", scale " << full_scale << ", w1 " << m.w1 << ", w2 "
+                 << m.w2 << ", dt " << dt);
+    REQUIRE(mon.current().cause == want);
+    faults += want != FaultCause::kNone ? 1 : 0;
+  }
+  // Both verdicts were exercised often.
+  CHECK(faults > n / 10);
+  CHECK(faults < n - n / 10);
+}

@@ -293,7 +293,13 @@ class ServoTracker {
   /// Advances the estimate towards `command` [rad] over `dt` [s]; returns the estimate.
   /// A non-finite command or dt leaves the estimate unchanged. @rt_safe
   S step(S command, S dt) noexcept {
-    if (!is_finite(command) || !is_finite(dt) || !(dt > S(0))) return angle_;
+    if (!is_finite(command) || !is_finite(dt)) return angle_;
+    return advance(command, dt);
+  }
+  /// step() for a `command` and a `dt` the caller knows to be finite (no finiteness tests;
+  /// the lift controller's output stage guarantees its command). @rt_safe
+  S advance(S command, S dt) noexcept {
+    if (!(dt > S(0))) return angle_;
     const S max_move = speed_ * dt;
     const S d = command - angle_;
     angle_ = d > max_move ? angle_ + max_move : (d < -max_move ? angle_ - max_move : command);

@@ -311,7 +311,7 @@ class LiftController {
     // 5. The one output stage.
     if (fsm_.mode() == Mode::kFault) c = safe_command(cfg_.brake);
     output_stage(c, in, op);
-    servo_.step(c.brake_angle, in.h);
+    servo_.advance(c.brake_angle, in.h);  // both finite (the output stage; inputs())
     st_.last_em2 = c.em2_torque;
     st_.last_w1 = c.em1_velocity;
     assemble_status(c);

@@ -412,17 +412,21 @@ class SafetyMonitor {
       if (d != z.h_ticks) {  // converted when the interval changes
         z.h_ticks = d;
         z.h = to_seconds<S>(d);
+        z.h_ok = z.h > S(0) && is_finite(z.h);
         z.spike_theta[0] = spike_w_[0] * z.h;
         z.spike_theta[1] = spike_w_[1] * z.h;
       }
     }
-    const S h = z.have_enc ? z.h : S(0);
-    const bool judge = z.have_enc && h > S(0) && is_finite(h);
+    // A sample is judged against the previous one over a valid interval.
+    const bool judge = z.have_enc && z.h_ok;
+    // x - x is 0 for a finite x and NaN otherwise: one test for the four values.
+    const bool finite =
+        ((m.theta1 - m.theta1) + (m.w1 - m.w1)) + ((m.theta2 - m.theta2) + (m.w2 - m.w2)) == S(0);
     if (z.fault.active()) z.fault = SafetyFault{};  // present while a mismatch persists
     // Written out per encoder (no loop, no index branches): EM1, then EM2 (the first mismatch
     // wins).
-    screen_encoder(0, judge, h, w1_max_, MeasurementField::kTheta1, m.theta1, m.w1);
-    screen_encoder(1, judge, h, w2_max_, MeasurementField::kTheta2, m.theta2, m.w2);
+    screen_encoder(0, judge, finite, z.h, w1_max_, MeasurementField::kTheta1, m.theta1, m.w1);
+    screen_encoder(1, judge, finite, z.h, w2_max_, MeasurementField::kTheta2, m.theta2, m.w2);
     z.enc_stamp = raw.encoder_stamp;
     z.have_enc = true;
     return m;
@@ -462,7 +466,11 @@ class SafetyMonitor {
     const bool have_step = have_time_;
     last_time_ = m.time;
     have_time_ = true;
-    enc_repeats_ = (have_enc_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
+    if (have_enc_ && !(m.encoder_stamp > last_enc_)) {
+      ++enc_repeats_;
+    } else if (enc_repeats_ != 0) {
+      enc_repeats_ = 0;
+    }
     last_enc_ = m.encoder_stamp;
     have_enc_ = true;
     if (!(dt == dt_s_)) set_period(dt);
@@ -666,12 +674,13 @@ class SafetyMonitor {
     return s;
   }
   // screen(): judges encoder `i`'s new sample (`theta`, `w`: in, the raw values; out, the
-  // values to use); `w_max` its overspeed limit.
-  DUALMOTOR_ALWAYS_INLINE void screen_encoder(int i, bool judge, S h, S w_max, MeasurementField f,
-                                              S& theta, S& w) noexcept {
+  // values to use) when `judge`; `w_max` its overspeed limit; `finite`: both encoders' raw
+  // values are finite (else this one's are tested).
+  DUALMOTOR_ALWAYS_INLINE void screen_encoder(int i, bool judge, bool finite, S h, S w_max,
+                                              MeasurementField f, S& theta, S& w) noexcept {
     Screen& z = sc_;
     const S th = theta, wi = w;
-    if (judge && is_finite(th) && is_finite(wi)) {
+    if (judge && (finite || (is_finite(th) && is_finite(wi)))) {
       const S pred = z.out_theta[i] + z.out_w[i] * h;
       const bool jump =
           std::abs(wi - z.out_w[i]) > spike_w_[i] || std::abs(th - pred) > z.spike_theta[i];
@@ -721,6 +730,7 @@ class SafetyMonitor {
     S out_theta[2] = {S(0), S(0)};
     Tick h_ticks = 0;                 // the last encoder interval [ticks] ...
     S h = S(0);                       // ... in seconds
+    bool h_ok = false;                // ... h > 0 and finite
     S spike_theta[2] = {S(0), S(0)};  // ... times spike_w_
     S out_w[2] = {S(0), S(0)};
     bool held[2] = {false, false};

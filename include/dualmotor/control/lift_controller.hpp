@@ -306,7 +306,9 @@ class LiftController {
     in.mass = st_.mass;
     in.mass_valid = st_.mass_valid;
     in.force_target = st_.force_target;
-    c = run_mode(in, op);
+    // (In Fault there is no block: its output, the safe command without an event, is replaced
+    // below anyway.)
+    if (fsm_.mode() != Mode::kFault) c = run_mode(in, op);
 
     // 5. The one output stage.
     if (fsm_.mode() == Mode::kFault) c = safe_command(cfg_.brake);

@@ -74,6 +74,39 @@ struct ModeOutput {
   Event event = Event::kStop;           ///< the event for the FSM (applied by the controller)
 };
 
+namespace detail {
+/// A block's output with EM1 in velocity mode at `w1` (no EM1 torque), EM2 at `em2`, the brake
+/// at `brake_torque` / `brake_angle`. Every member given, in order (no zero fill of the output
+/// first: a memset call per period with -Os). @rt_safe
+template <typename S>
+ModeOutput<S> mode_output(S w1, S em2, S brake_torque, S brake_angle, std::uint32_t saturation,
+                          bool has_event, Event event) noexcept {
+  struct CommandMembers {
+    Em1Mode mode;
+    S w1, t1, t2, tb, angle;
+  };
+  struct OutputMembers {
+    CommandMembers c;
+    std::uint32_t saturation;
+    bool has_event;
+    Event event;
+  };
+  static_assert(sizeof(Command<S>) == sizeof(CommandMembers) &&
+                    offsetof(Command<S>, em1_velocity) == offsetof(CommandMembers, w1) &&
+                    offsetof(Command<S>, em1_torque) == offsetof(CommandMembers, t1) &&
+                    offsetof(Command<S>, em2_torque) == offsetof(CommandMembers, t2) &&
+                    offsetof(Command<S>, brake_torque) == offsetof(CommandMembers, tb) &&
+                    offsetof(Command<S>, brake_angle) == offsetof(CommandMembers, angle) &&
+                    sizeof(ModeOutput<S>) == sizeof(OutputMembers) &&
+                    offsetof(ModeOutput<S>, saturation) == offsetof(OutputMembers, saturation) &&
+                    offsetof(ModeOutput<S>, has_event) == offsetof(OutputMembers, has_event) &&
+                    offsetof(ModeOutput<S>, event) == offsetof(OutputMembers, event),
+                "Command's or ModeOutput's members changed: update detail::mode_output()");
+  return ModeOutput<S>{Command<S>{Em1Mode::kVelocity, w1, S(0), em2, brake_torque, brake_angle},
+                       saturation, has_event, event};
+}
+}  // namespace detail
+
 /// A set-point rate limiter: moves towards its target by at most `rate * dt` per step.
 template <typename S = double>
 struct RampLimiter {
@@ -333,32 +366,9 @@ class AssistanceMode {
 
  private:
   // The block's output without an event: EM1 in velocity mode at `w1`, EM2 at `em2`, the
-  // brake open. Every member given, in order (no zero fill of the output first: a memset call
-  // per period with -Os).
+  // brake open.
   ModeOutput<S> output(S w1, S em2, std::uint32_t saturation) const noexcept {
-    struct CommandMembers {
-      Em1Mode mode;
-      S w1, t1, t2, tb, angle;
-    };
-    struct OutputMembers {
-      CommandMembers c;
-      std::uint32_t saturation;
-      bool has_event;
-      Event event;
-    };
-    static_assert(sizeof(Command<S>) == sizeof(CommandMembers) &&
-                      offsetof(Command<S>, em1_velocity) == offsetof(CommandMembers, w1) &&
-                      offsetof(Command<S>, em1_torque) == offsetof(CommandMembers, t1) &&
-                      offsetof(Command<S>, em2_torque) == offsetof(CommandMembers, t2) &&
-                      offsetof(Command<S>, brake_torque) == offsetof(CommandMembers, tb) &&
-                      offsetof(Command<S>, brake_angle) == offsetof(CommandMembers, angle) &&
-                      sizeof(ModeOutput<S>) == sizeof(OutputMembers) &&
-                      offsetof(ModeOutput<S>, saturation) == offsetof(OutputMembers, saturation) &&
-                      offsetof(ModeOutput<S>, has_event) == offsetof(OutputMembers, has_event) &&
-                      offsetof(ModeOutput<S>, event) == offsetof(OutputMembers, event),
-                  "Command's or ModeOutput's members changed: update AssistanceMode::output()");
-    return ModeOutput<S>{Command<S>{Em1Mode::kVelocity, w1, S(0), em2, S(0), cal_.angle_open},
-                         saturation, false, Event::kStop};
+    return detail::mode_output(w1, em2, S(0), cal_.angle_open, saturation, false, Event::kStop);
   }
 
   bool detect(const ModeInput<S>& in) noexcept {
@@ -436,7 +446,6 @@ class FallArrestMode {
   }
   /// One period. @rt_safe
   ModeOutput<S> step(const ModeInput<S>& in) noexcept {
-    ModeOutput<S> o;
     FallArrestInput<S> fi;
     fi.v0 = in.v0;
     fi.w1 = in.m->w1;
@@ -444,24 +453,22 @@ class FallArrestMode {
     fi.x0 = in.x0;
     fi.servo = in.servo;
     arrest_.step(fi, in.h, last_);  // in place: last_ holds the law's plan (see FallArrest)
-    if (last_.em2_saturated) o.saturation |= kSatArrestEm2;
-    if (last_.brake_saturated) o.saturation |= kSatBrakeLaw;
-    if (last_.brake_ineffective) o.saturation |= kSatBrakeIneffective;
-    Command<S>& c = o.command;
-    c.em1_mode = Em1Mode::kVelocity;
-    c.em1_velocity = last_.em1_velocity;
-    c.em2_torque = last_.em2_torque;
-    c.brake_torque = last_.brake_torque;
-    c.brake_angle = last_.brake_angle;
+    std::uint32_t sat = kSatNone;
+    if (last_.em2_saturated) sat |= kSatArrestEm2;
+    if (last_.brake_saturated) sat |= kSatBrakeLaw;
+    if (last_.brake_ineffective) sat |= kSatBrakeIneffective;
+    bool has_event = false;
+    Event event = Event::kStop;
     if (last_.phase_changed && last_.phase == FallPhase::kHandOver) {
-      o.has_event = true;
-      o.event = Event::kEm2Stopped;
+      has_event = true;
+      event = Event::kEm2Stopped;
     }
     if (last_.phase_changed && last_.phase == FallPhase::kStopped) {
-      o.has_event = true;
-      o.event = Event::kAtRest;
+      has_event = true;
+      event = Event::kAtRest;
     }
-    return o;
+    return detail::mode_output(last_.em1_velocity, last_.em2_torque, last_.brake_torque,
+                               last_.brake_angle, sat, has_event, event);
   }
   /// The arrest's phase.
   FallPhase phase() const noexcept { return arrest_.phase(); }

@@ -496,14 +496,14 @@ class FallArrest {
   /// One period. @rt_safe
   FallArrestOutput<S> step(const FallArrestInput<S>& in, S dt) noexcept {
     FallArrestOutput<S> o;
-    step(in, dt, o);
+    step_into(in, dt, o);
     return o;
   }
   /// One period, written into `o` (no output built and copied per period; step(in, dt) is
   /// this into a fresh output). Every member is written except the plan under the paper law,
   /// which the law never writes: `o` must then hold a default plan (a fresh output, or any
   /// earlier output of this law). @rt_safe
-  void step(const FallArrestInput<S>& in, S dt, FallArrestOutput<S>& o) noexcept {
+  void step_into(const FallArrestInput<S>& in, S dt, FallArrestOutput<S>& o) noexcept {
     clear_output(o);
     const S h = (is_finite(dt) && dt > S(0)) ? dt : S(0);
     const FallPhase before = phase_;
@@ -651,7 +651,7 @@ class FallArrest {
   int brake_proof() const noexcept { return static_cast<int>(proof_); }
 
  private:
-  // step(): every member of `o` to its default, the plan only where this period does not
+  // step_into(): every member of `o` to its default, the plan only where this period does not
   // write it (the planner writes it in Braking; the paper law never does).
   void clear_output(FallArrestOutput<S>& o) const noexcept {
     o.em1_velocity = S(0);

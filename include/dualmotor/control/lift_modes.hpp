@@ -452,7 +452,7 @@ class FallArrestMode {
     fi.w2 = in.m->w2;
     fi.x0 = in.x0;
     fi.servo = in.servo;
-    arrest_.step(fi, in.h, last_);  // in place: last_ holds the law's plan (see FallArrest)
+    arrest_.step_into(fi, in.h, last_);  // in place: last_ holds the law's plan (see FallArrest)
     std::uint32_t sat = kSatNone;
     if (last_.em2_saturated) sat |= kSatArrestEm2;
     if (last_.brake_saturated) sat |= kSatBrakeLaw;

@@ -5,6 +5,7 @@
 /// until an operator reset that is accepted only once the cause is gone, and defines the safe
 /// command (brake closed, EM1 holding at zero speed, EM2 torque zero; never "all off").
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -365,7 +366,11 @@ class SafetyMonitor {
         spike_w_{cfg.spike_speed * p.R1 / p.r, cfg.spike_speed * p.R2 / p.r},
         mismatch_w_{cfg.mismatch_fraction * p.em1.no_load_speed(),
                     cfg.mismatch_fraction * p.em2.no_load_speed()},
-        track_w1_(cfg.em1_tracking_fraction * p.em1.no_load_speed()) {}
+        track_w1_(cfg.em1_tracking_fraction * p.em1.no_load_speed()),
+        force_min_(-cfg.force_margin),
+        force_fast_max_(force_max_),
+        enc_window_(static_cast<std::uint64_t>(tolerance_ + enc_max_age_)),
+        force_window_(static_cast<std::uint64_t>(tolerance_ + max_age_)) {}
   /// Clears the latch and the history (power-up).
   void reset() noexcept {
     latched_ = SafetyFault{};
@@ -416,17 +421,21 @@ class SafetyMonitor {
       if (d != z.h_ticks) {  // converted when the interval changes
         z.h_ticks = d;
         z.h = to_seconds<S>(d);
+        z.h_ok = z.h > S(0) && is_finite(z.h);
         z.spike_theta[0] = spike_w_[0] * z.h;
         z.spike_theta[1] = spike_w_[1] * z.h;
       }
     }
-    const S h = z.have_enc ? z.h : S(0);
-    const bool judge = z.have_enc && h > S(0) && is_finite(h);
+    // A sample is judged against the previous one over a valid interval.
+    const bool judge = z.have_enc && z.h_ok;
+    // x - x is 0 for a finite x and NaN otherwise: one test for the four values.
+    const bool finite =
+        ((m.theta1 - m.theta1) + (m.w1 - m.w1)) + ((m.theta2 - m.theta2) + (m.w2 - m.w2)) == S(0);
     if (z.fault.active()) z.fault = SafetyFault{};  // present while a mismatch persists
     // Written out per encoder (no loop, no index branches): EM1, then EM2 (the first mismatch
     // wins).
-    screen_encoder(0, judge, h, w1_max_, MeasurementField::kTheta1, m.theta1, m.w1);
-    screen_encoder(1, judge, h, w2_max_, MeasurementField::kTheta2, m.theta2, m.w2);
+    screen_encoder(0, judge, finite, z.h, w1_max_, MeasurementField::kTheta1, m.theta1, m.w1);
+    screen_encoder(1, judge, finite, z.h, w2_max_, MeasurementField::kTheta2, m.theta2, m.w2);
     z.enc_stamp = raw.encoder_stamp;
     z.have_enc = true;
     return m;
@@ -457,7 +466,28 @@ class SafetyMonitor {
   }
   /// Checks this period and latches the first fault; returns the latched fault. @rt_safe
   const SafetyFault& step(const Measurements<S>& m, S dt) noexcept {
-    current_ = check(m, dt);
+    // History first (so that staleness keeps being tracked while a fault is latched). The
+    // history follows the latest values, so a clock discontinuity (backwards, or a jump forward
+    // by more than max_time_jump) faults in the period it happens and healthy periods
+    // afterwards let a reset through (no permanent fault after one wild timestamp). All time
+    // arithmetic is on integer ticks; only differences reach the scalar type.
+    const Tick step = tick_diff(m.time, last_time_);
+    const bool have_step = have_time_;
+    last_time_ = m.time;
+    have_time_ = true;
+    if (have_enc_ && !(m.encoder_stamp > last_enc_)) {
+      ++enc_repeats_;
+    } else if (enc_repeats_ != 0) {
+      enc_repeats_ = 0;
+    }
+    last_enc_ = m.encoder_stamp;
+    have_enc_ = true;
+    if (!(dt == dt_s_)) set_period(dt);
+    if (passes(m, dt, step, have_step)) {
+      if (current_.active()) current_ = SafetyFault{};
+      return latched_;
+    }
+    current_ = check(m, dt, step, have_step);
     if (current_.active() && !latched_.active()) latched_ = current_;
     return latched_;
   }
@@ -501,6 +531,9 @@ class SafetyMonitor {
   void set_force_full_scale(S full_scale) noexcept {
     sat_scale_ = is_finite(full_scale) && full_scale > S(0) ? full_scale
                                                             : std::numeric_limits<S>::infinity();
+    // passes(): a reading at most this is below the full scale and not above force_max_.
+    const S below = std::nextafter(sat_scale_, -std::numeric_limits<S>::infinity());
+    force_fast_max_ = below < force_max_ ? below : force_max_;
   }
   /// Whether a saturated reading (within 1 % above the full scale: a cell at saturation reads
   /// its full scale) is `tolerated` this period (Transfer: the controller refuses upward motion
@@ -518,22 +551,51 @@ class SafetyMonitor {
     return s;
   }
 
-  SafetyFault check(const Measurements<S>& m, S dt) noexcept {
+  // The period `dt` changed: its ticks, and passes()'s window for the step of `time`: within
+  // max_time_skew of the period, not backwards, not beyond max_time_jump.
+  void set_period(S dt) noexcept {
+    dt_s_ = dt;
+    dt_ticks_ = to_ticks(dt);
+    Tick lo = dt_ticks_ - max_skew_;
+    Tick hi = dt_ticks_ + max_skew_;
+    if (lo < 0) lo = 0;
+    if (hi > max_jump_) hi = max_jump_;
+    step_lo_ = static_cast<std::uint64_t>(lo);
+    step_span_ = static_cast<std::uint64_t>(hi - lo);
+    period_fast_ = dt >= cfg_.dt_min && dt <= cfg_.dt_max && lo <= hi;
+  }
+  // True only if every check of check() passes (then it would return no fault), in fewer
+  // tests: each integer window [lo, hi] as one unsigned comparison `x - lo <= hi - lo`, the
+  // speed and force limits as one window each. False whenever one may fail (check() then
+  // finds which). `step`, `have_step`: the step of `time` since the last period, if any.
+  DUALMOTOR_ALWAYS_INLINE bool passes(const Measurements<S>& m, S dt, Tick step,
+                                      bool have_step) const noexcept {
+    using U = std::uint64_t;
+    // x - x is 0 for a finite x and NaN otherwise.
+    const S z = ((m.theta1 - m.theta1) + (m.theta2 - m.theta2)) + ((m.w1 - m.w1) + (m.w2 - m.w2)) +
+                ((m.force - m.force) + (dt - dt));
+    // dt_s_ == dt here; period_fast_: dt within [dt_min, dt_max] and the window not empty.
+    if (!(z == S(0)) || m.faults != kFaultNone || !have_step || !period_fast_) return false;
+    // 0 <= step <= max_jump_ and |step - dt_ticks_| <= max_skew_
+    if (static_cast<U>(step) - step_lo_ > step_span_) return false;
+    // -clock_tolerance <= time - stamp <= max age (no stamp in the future, none too old)
+    if (m.encoder_stamp == kNoStamp || m.force_stamp == kNoStamp) return false;
+    const U tol = static_cast<U>(tolerance_);
+    if (static_cast<U>(tick_diff(m.time, m.encoder_stamp)) + tol > enc_window_) return false;
+    if (static_cast<U>(tick_diff(m.time, m.force_stamp)) + tol > force_window_) return false;
+    // |w2| <= w2_max_ <= w2_down_limit()
+    if (!(std::abs(m.w1) <= w1_max_ && std::abs(m.w2) <= w2_max_)) return false;
+    // force_fast_max_ < the full scale and <= force_max_
+    if (!(m.force >= force_min_ && m.force <= force_fast_max_)) return false;
+    return !sc_.fault.active() && enc_repeats_ < cfg_.encoder_stale_periods;
+  }
+
+  // The ordered search for the period's first failing check (step() calls it when passes()
+  // does not pass); no fault when all pass.
+  SafetyFault check(const Measurements<S>& m, S dt, Tick step, bool have_step) const noexcept {
     using F = MeasurementField;
-    // History first (so that staleness keeps being tracked while a fault is latched). The
-    // history follows the latest values, so a clock discontinuity (backwards, or a jump forward
-    // by more than max_time_jump) faults in the period it happens and healthy periods
-    // afterwards let a reset through (no permanent fault after one wild timestamp). All time
-    // arithmetic is on integer ticks; only differences reach the scalar type.
-    const Tick step = tick_diff(m.time, last_time_);
-    const bool time_back = have_time_ && step < 0;
-    const bool time_jump = have_time_ && step > max_jump_;
-    const bool have_step = have_time_;
-    last_time_ = m.time;
-    have_time_ = true;
-    enc_repeats_ = (have_enc_ && !(m.encoder_stamp > last_enc_)) ? enc_repeats_ + 1 : 0;
-    last_enc_ = m.encoder_stamp;
-    have_enc_ = true;
+    const bool time_back = have_step && step < 0;
+    const bool time_jump = have_step && step > max_jump_;
 
     // x - x is 0 for a finite x and NaN otherwise: one test for all six values; the ordered
     // search (the first non-finite field is reported) only when one is not finite.
@@ -557,11 +619,7 @@ class SafetyMonitor {
     if (time_back) return make_ticks(FaultCause::kClock, F::kTime, step, 0);
     if (time_jump) return make_ticks(FaultCause::kClock, F::kTime, step, max_jump_);
     if (have_step) {
-      if (!(dt == dt_s_)) {  // the period in ticks, converted when it changes
-        dt_s_ = dt;
-        dt_ticks_ = to_ticks(dt);
-      }
-      const Tick skew = step - dt_ticks_;
+      const Tick skew = step - dt_ticks_;  // dt_ticks_: to_ticks(dt) (step() converted it)
       if (skew > max_skew_ || skew < -max_skew_) {
         return make_ticks(FaultCause::kClock, F::kTime, skew, max_skew_);
       }
@@ -625,12 +683,13 @@ class SafetyMonitor {
     return s;
   }
   // screen(): judges encoder `i`'s new sample (`theta`, `w`: in, the raw values; out, the
-  // values to use); `w_max` its overspeed limit.
-  DUALMOTOR_ALWAYS_INLINE void screen_encoder(int i, bool judge, S h, S w_max, MeasurementField f,
-                                              S& theta, S& w) noexcept {
+  // values to use) when `judge`; `w_max` its overspeed limit; `finite`: both encoders' raw
+  // values are finite (else this one's are tested).
+  DUALMOTOR_ALWAYS_INLINE void screen_encoder(int i, bool judge, bool finite, S h, S w_max,
+                                              MeasurementField f, S& theta, S& w) noexcept {
     Screen& z = sc_;
     const S th = theta, wi = w;
-    if (judge && is_finite(th) && is_finite(wi)) {
+    if (judge && (finite || (is_finite(th) && is_finite(wi)))) {
       const S pred = z.out_theta[i] + z.out_w[i] * h;
       const bool jump =
           std::abs(wi - z.out_w[i]) > spike_w_[i] || std::abs(th - pred) > z.spike_theta[i];
@@ -680,6 +739,7 @@ class SafetyMonitor {
     S out_theta[2] = {S(0), S(0)};
     Tick h_ticks = 0;                 // the last encoder interval [ticks] ...
     S h = S(0);                       // ... in seconds
+    bool h_ok = false;                // ... h > 0 and finite
     S spike_theta[2] = {S(0), S(0)};  // ... times spike_w_
     S out_w[2] = {S(0), S(0)};
     bool held[2] = {false, false};
@@ -708,8 +768,13 @@ class SafetyMonitor {
   Tick last_time_ = 0;
   Tick last_enc_ = 0;
   int enc_repeats_ = 0;
-  S dt_s_ = S(0);      // check(): the last period [s] ...
-  Tick dt_ticks_ = 0;  // ... and to_ticks() of it
+  S dt_s_ = S(0);                            // the last period [s] ...
+  Tick dt_ticks_ = 0;                        // ... and to_ticks() of it
+  std::uint64_t step_lo_ = 0;                // ... passes()'s window for the step of `time` [ticks]
+  std::uint64_t step_span_ = 0;              // ... its width [ticks]
+  bool period_fast_ = false;                 // see set_period()
+  S force_min_, force_fast_max_;             // passes(): -force_margin; the force window's top [N]
+  std::uint64_t enc_window_, force_window_;  // passes(): tolerance_ + each maximum age
 };
 
 /// The safe command: brake closed at `cal.angle_max` (its torque as intent), EM1 in velocity

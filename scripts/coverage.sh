@@ -29,8 +29,12 @@ fi
 bash scripts/setup.sh
 # Debug (assertions on) without -g: gcov needs no debug information, and leaving it out saves
 # a good part of each compile and link.
+# -fprofile-update=atomic: the campaign and the runners step simulations on several threads, and
+# plain counter increments then race (gcov printed "taken -1" for some branches, which gcovr 5.2
+# refuses to parse).
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG= \
-  -DCMAKE_CXX_FLAGS="--coverage -O0 -fno-inline" -DCMAKE_EXE_LINKER_FLAGS=--coverage \
+  -DCMAKE_CXX_FLAGS="--coverage -fprofile-update=atomic -O0 -fno-inline" \
+  -DCMAKE_EXE_LINKER_FLAGS=--coverage \
   -DCMAKE_SHARED_LINKER_FLAGS=--coverage -DDUALMOTOR_BUILD_PYTHON=ON \
   -DDUALMOTOR_BUILD_BENCHMARKS=OFF -DDUALMOTOR_BUILD_DOCS=OFF -DPython_EXECUTABLE=/usr/bin/python3 \
   "${launcher[@]}" >/dev/null
@@ -48,12 +52,14 @@ ctest --test-dir "$build" -j "$jobs" -LE stress --output-on-failure >"$build/cte
 tail -3 "$build/ctest.log"
 tested=$SECONDS
 
+# --gcov-ignore-parse-errors: a counter line gcovr cannot parse is skipped (and reported on
+# stderr) instead of aborting the whole report.
 common=(-r . "$build" --filter 'include/dualmotor/' --filter 'src/'
-        --exclude-unreachable-branches --exclude-throw-branches)
+        --exclude-unreachable-branches --exclude-throw-branches --gcov-ignore-parse-errors)
 gcovr "${common[@]}" --html-details "$build/coverage.html" --txt "$build/coverage.txt" \
   --print-summary | tail -3
 gcovr "${common[@]}" --branches --txt "$build/branches.txt" >/dev/null
-safety=(-r . "$build" --exclude-unreachable-branches --exclude-throw-branches
+safety=(-r . "$build" --exclude-unreachable-branches --exclude-throw-branches --gcov-ignore-parse-errors
         --filter 'include/dualmotor/control/(safety|fsm|fall|arrest_planner|lift_controller|lift_modes)\.hpp')
 gcovr "${safety[@]}" --branches --txt "$build/safety.txt" >/dev/null
 echo "coverage: $build/coverage.html, $build/coverage.txt, $build/branches.txt"

@@ -224,6 +224,24 @@ TEMPLATE_TEST_CASE(
   CHECK(fa.phase() == FallPhase::kHandOver);  // the lowering ran in the hand-over
   CHECK(t == Approx(double(a.cfg.brake_proof_timeout + a.cfg.lower_time)).margin(3.0 * double(dt)));
   CHECK(o.em2_torque == S(0));
+  // EM2 stopped (the hand-over) but the output still sinking: no proof either; the timeout
+  // fails it there, brake_proof_timeout after the escalation all the same.
+  FallArrest<S> ho = a.make();
+  escalate_stuck(ho, dt);
+  FallArrestInput<S> sink = falling(S(-0.2), S(0), S(0));
+  S th = S(0), th_handover = S(-1), th_failed = S(-1);
+  for (int i = 0; i < 1000 && th_failed < S(0); ++i) {
+    sink.x0 = -S(0.2) * th;
+    ho.step(sink, dt);
+    th += dt;
+    if (th_handover < S(0) && ho.phase() == FallPhase::kHandOver) th_handover = th;
+    if (ho.brake_proof() == 2) th_failed = th;
+  }
+  CHECK(th_handover > S(0));
+  CHECK(th_handover < a.cfg.brake_proof_timeout - S(0.1));
+  CHECK(th_failed == Approx(double(a.cfg.brake_proof_timeout)).margin(2.0 * double(dt)));
+  CHECK(ho.phase() == FallPhase::kHandOver);
+  CHECK(!ho.brake_fault());  // the lowering runs now
   // A stalled output (5 cm above the lowering's reference, at rest) also counts as supported:
   // the proof fails (6 mm), then the output stays where it is.
   FallArrest<S> st = a.make();
@@ -258,6 +276,192 @@ TEMPLATE_TEST_CASE(
   fo.start(S(-1.0), S(70));
   for (int j = 0; j < 300; ++j) fo.step(falling(S(-1.0)), dt);
   CHECK(!fo.brake_ineffective());
+}
+
+TEMPLATE_TEST_CASE(
+    "fall arrest: the brake check with non-finite samples: a window starts at a finite speed",
+    "[coverage][fall][arrest]", float, double) {
+  using S = TestType;
+  Arrest<S> a;
+  const S dt = S(0.004);
+  // A clean stuck brake escalates at the end of its first window.
+  FallArrest<S> clean = a.make();
+  const S t_clean = escalate_stuck(clean, dt);
+  REQUIRE(clean.brake_ineffective());
+  // The same fall with no speed until then (the estimate engages meanwhile: it needs none), no
+  // EM2 speed at all (counts as 0: no friction) and load-cell samples that are all NaN (count as
+  // none: the weight stands in): the window starts at the first finite speed, one window later
+  // it escalates, still the missing brake.
+  FallArrest<S> fa = a.make();
+  fa.start(S(-1.0), S(70));
+  const int n_nan = static_cast<int>(t_clean / dt);
+  S t = S(0);
+  int i = 0;
+  for (; i < 1000 && !fa.brake_ineffective(); ++i) {
+    FallArrestInput<S> in = falling(i < n_nan ? S(kNaN) : S(-1.0) - S(9) * t, S(-700), S(kNaN));
+    in.force_new = true;
+    in.force = S(kNaN);
+    fa.step(in, dt);
+    t += dt;
+  }
+  REQUIRE(fa.brake_ineffective());
+  CHECK(double(t) == Approx(double(n_nan * dt + a.cfg.brake_check_delay)).margin(2.0 * double(dt)));
+  CHECK(fa.brake_check_value() < fa.brake_check_limit());
+  CHECK(fa.phase() == FallPhase::kBraking);  // EM2's speed unknown: never counts as stopped
+}
+
+TEMPLATE_TEST_CASE(
+    "fall arrest: EM1's ramp on escalation starts at the measured speed, else at its own",
+    "[coverage][fall][arrest]", float, double) {
+  using S = TestType;
+  Arrest<S> a;
+  const S dt = S(0.004);
+  const S dw = a.p.em1.usable_peak_torque() / a.p.em1.inertia * dt;  // EM1 at its peak torque
+  // w1 is unused while braking (EM1 follows its own reference); on escalation its ramp to rest
+  // starts from the measured speed: NaN -> EM1's own reference -em1_speed(); an upward speed
+  // (+500 rad/s) ramps down to 0 at the same slope.
+  for (const S w1 : {S(kNaN), S(500)}) {
+    INFO("w1 " << w1);
+    FallArrest<S> fa = a.make();
+    fa.start(S(-1.0), S(70));
+    const S w_start = std::isfinite(double(w1)) ? w1 : -fa.em1_speed();
+    REQUIRE(std::abs(w_start) > S(3) * dw);
+    S t = S(0);
+    FallArrestOutput<S> o;
+    for (int i = 0; i < 500 && !o.brake_ineffective; ++i) {
+      o = fa.step(falling(S(-1.0) - S(9) * t, w1), dt);
+      t += dt;
+    }
+    REQUIRE(o.brake_ineffective);
+    const S sign = w_start < S(0) ? S(1) : S(-1);
+    CHECK(double(o.em1_velocity) == Approx(double(w_start + sign * dw)).epsilon(1e-5));
+    o = fa.step(falling(S(-1.0) - S(9) * t, w1), dt);
+    CHECK(double(o.em1_velocity) == Approx(double(w_start + S(2) * sign * dw)).epsilon(1e-5));
+    // At rest once |w| < dw, after ceil(|w_start| / dw) periods in all.
+    int k = 2;
+    for (; k < 10000 && o.em1_velocity != S(0); ++k) o = fa.step(falling(S(-0.5), w1), dt);
+    CHECK(k == static_cast<int>(std::ceil(double(std::abs(w_start) / dw) - 1e-6)));
+  }
+  // A period of no time after the escalation: EM2's stop gain is the full torque at 5 cm/s
+  // (no period to keep stable), the request hold - (tau2_max / 0.05) v0.
+  FallArrest<S> fa = a.make();
+  escalate_stuck(fa, dt);
+  REQUIRE(fa.brake_ineffective());
+  const S v0 = S(-0.001);
+  const FallArrestOutput<S> o = fa.step(falling(v0), S(0));
+  const double hold = 70.0 * double(a.p.g) * double(a.p.r) / double(a.p.R2);
+  CHECK(double(o.em2_feedforward) == Approx(hold).epsilon(1e-5));
+  const double tau2 = double(a.p.em2.peak_torque);
+  CHECK(double(o.em2_torque_request) ==
+        Approx(double(o.em2_feedforward) - tau2 / 0.05 * double(v0)).epsilon(1e-5));
+  CHECK(o.em2_torque == o.em2_torque_request);
+  CHECK(fa.phase() == FallPhase::kBraking);
+}
+
+TEMPLATE_TEST_CASE(
+    "fall arrest: the proof needs a position; the lowering's speed without one, and its floor",
+    "[coverage][fall][arrest]", float, double) {
+  using S = TestType;
+  Arrest<S> a;
+  const S dt = S(0.004);
+  FallArrest<S> fa = a.make();
+  escalate_stuck(fa, dt);
+  REQUIRE(fa.brake_ineffective());
+  // At rest but no position (or no speed): the proof, which watches the position, never starts.
+  FallArrestInput<S> rest = falling(S(0), S(0), S(0));
+  rest.x0 = S(kNaN);
+  for (int i = 0; i < 200; ++i) fa.step(rest, dt);
+  CHECK(fa.brake_proof() == 0);
+  CHECK(fa.phase() == FallPhase::kHandOver);
+  FallArrestInput<S> nov = rest;
+  nov.v0 = S(kNaN);
+  nov.x0 = S(0);
+  fa.step(nov, dt);
+  CHECK(fa.brake_proof() == 0);  // no speed: not at rest, the rest time restarts
+  rest.x0 = S(0);
+  int n = 0;
+  for (; n < 200 && fa.brake_proof() != 1; ++n) fa.step(rest, dt);
+  CHECK(double(n * dt) == Approx(double(a.cfg.rest_time)).margin(1.5 * double(dt)));
+  REQUIRE(fa.brake_proof() == 1);
+  rest.x0 = S(-0.006);  // the proof fails (6 mm > 5 mm): the lowering from here
+  fa.step(rest, dt);
+  REQUIRE(fa.brake_proof() == 2);
+  // No position: the lowering runs at lower_speed exactly; NaN load-cell samples show nothing
+  // (the patient never counts as supported): no fault.
+  FallArrestInput<S> in = falling(S(-0.1), S(0), S(0));
+  in.x0 = S(kNaN);
+  in.force_new = true;
+  in.force = S(kNaN);
+  for (int i = 0; i < 2 * static_cast<int>(a.cfg.rest_time / dt); ++i) {
+    const FallArrestOutput<S> o = fa.step(in, dt);
+    CHECK(o.v_ref == -a.cfg.lower_speed);
+    CHECK(!o.brake_fault);
+  }
+  // The output far above its reference (1 m) and still moving: the reference speed at its
+  // floor, -5 lower_speed; moving, it does not count as stalled: no fault.
+  in.x0 = S(1);
+  in.force_new = false;
+  for (int i = 0; i < 2 * static_cast<int>(a.cfg.rest_time / dt); ++i) {
+    const FallArrestOutput<S> o = fa.step(in, dt);
+    CHECK(double(o.v_ref) == Approx(-5.0 * double(a.cfg.lower_speed)).epsilon(1e-6));
+    CHECK(!o.brake_fault);
+  }
+  // No speed there: not at rest, so not stalled either.
+  in.v0 = S(kNaN);
+  for (int i = 0; i < 2 * static_cast<int>(a.cfg.rest_time / dt); ++i) {
+    const FallArrestOutput<S> o = fa.step(in, dt);
+    CHECK(!o.brake_fault);
+  }
+  CHECK(!fa.brake_fault());
+  // At rest there, it is stalled (> 5 cm above): the fault after rest_time.
+  in.v0 = S(0);
+  int k = 0;
+  FallArrestOutput<S> o;
+  for (; k < 200 && !o.brake_fault; ++k) o = fa.step(in, dt);
+  CHECK(double(k * dt) == Approx(double(a.cfg.rest_time)).margin(1.5 * double(dt)));
+  CHECK(o.brake_fault);
+}
+
+TEMPLATE_TEST_CASE(
+    "fall arrest: a window ending with no speed counts a fall at g, against what EM2 did",
+    "[coverage][fall][arrest]", float, double) {
+  // A patient held at 1.6 m/s down after a detection at 3 m/s: EM2's speed loop (the reference
+  // 3 m/s less a_d t, below the patient's speed) drives downward at its limit. The first window
+  // ends without a speed sample: counted as a fall at g, its force differs from the same
+  // window with the speed measured (no deceleration) by exactly (m + M2) g; with EM2 pushing
+  // down, that still shows the brake: no escalation, and the next window starts at the next
+  // sample with a speed.
+  using S = TestType;
+  Arrest<S> a;
+  const S dt = S(0.004);
+  const double m = 70.0;
+  const double M2 = double(a.p.em2.inertia) * double(a.p.R2 / a.p.r) * double(a.p.R2 / a.p.r);
+  FallArrest<S> ref = a.make();
+  ref.start(S(-3), S(m));
+  int i_end = -1;
+  for (int i = 0; i < 500 && i_end < 0; ++i) {
+    const FallArrestOutput<S> o = ref.step(falling(S(-1.6)), dt);
+    CHECK(o.em2_torque == -a.p.em2.peak_torque);
+    if (ref.brake_check_limit() > S(0)) i_end = i;
+  }
+  REQUIRE(i_end > 0);
+  FallArrest<S> fa = a.make();
+  fa.start(S(-3), S(m));
+  for (int i = 0; i <= i_end; ++i) fa.step(falling(i == i_end ? S(kNaN) : S(-1.6)), dt);
+  CHECK(fa.brake_check_limit() == ref.brake_check_limit());
+  CHECK(double(ref.brake_check_value() - fa.brake_check_value()) ==
+        Approx((m + M2) * double(a.p.g)).epsilon(1e-4));
+  CHECK(fa.brake_check_value() > fa.brake_check_limit());
+  CHECK(!fa.brake_ineffective());
+  // Two more windows (no deceleration: the brake clearly there): still no escalation, and the
+  // worst window stays the one without a speed.
+  const S worst = fa.brake_check_value();
+  for (int i = 0; i < static_cast<int>(S(2.5) * a.cfg.brake_check_delay / dt); ++i) {
+    fa.step(falling(S(-1.6)), dt);
+  }
+  CHECK(!fa.brake_ineffective());
+  CHECK(fa.brake_check_value() == worst);
+  CHECK(fa.phase() == FallPhase::kBraking);
 }
 
 // --------------------------------------------------------------------------------------------
@@ -574,6 +778,8 @@ TEST_CASE("predict_stop: every piece and exit against a fine-step integration",
        {W - 500, 0.02, W, 1e4},
        false},
       {"down-ramp from below the weight", 0.6, {W - 100, 0.01, W - 400, 1e4}, false},
+      {"flat, no rate: the one force throughout", 0.9, {W + 300, 0.02, W + 300, 0.0}, true},
+      {"flat, a NaN rate: the one force throughout", 0.9, {W + 300, 0.02, W + 300, kNaN}, true},
   };
   for (const Case& c : cases) {
     INFO(c.what);
@@ -599,6 +805,11 @@ TEST_CASE("predict_stop: every piece and exit against a fine-step integration",
   const double dA = 100 / M, uA = 0.9 - dA * 0.03;
   const StopPrediction<double> b = dualmotor::predict_stop(0.9, W, M, step);
   CHECK(b.distance == Approx(0.9 * 0.03 - 0.5 * dA * 0.03 * 0.03 + uA * uA / (2 * 500 / M)));
+  // A flat profile whatever its rate: u^2 / (2 d), d = (f - W) / M.
+  for (const double rate : {0.0, -5.0, kNaN}) {
+    const ForceProfile<double> flat{W + 300, 0.02, W + 300, rate};
+    CHECK(dualmotor::predict_stop(0.9, W, M, flat).distance == Approx(0.81 / (2 * 300 / M)));
+  }
   // Not falling (or a NaN speed): nothing to stop.
   for (const double u : {0.0, -0.4, kNaN}) {
     const StopPrediction<double> z = dualmotor::predict_stop(u, W, M, hold);
@@ -1508,7 +1719,8 @@ TEMPLATE_TEST_CASE(
   const Tick tol = to_ticks(c.clock_tolerance), enc_age = to_ticks(c.encoder_max_age);
   const Tick lc_age = to_ticks(c.load_cell_max_age), skew = to_ticks(c.max_time_skew);
   const Tick jump = to_ticks(c.max_time_jump);
-  const S scales[] = {inf, S(2000), fmax, up(fmax), down(fmax)};
+  // A full scale that is not finite and positive counts as unknown: +inf.
+  const S scales[] = {inf, S(2000), fmax, up(fmax), down(fmax), S(0), S(-5)};
   const S dts[] = {S(0.004), c.dt_min, down(c.dt_min), c.dt_max, up(c.dt_max), S(0.016)};
   Rng rng(20261223u);
   const int n = dualmotor::test::random_cases(20000);
@@ -1523,7 +1735,8 @@ TEMPLATE_TEST_CASE(
     const Tick lcs[] = {0, -tol, -tol - 1, lc_age, lc_age + 1, 5000};
     const S w1s[] = {S(0), w1, -w1, up(w1), down(-w1)};
     const S w2s[] = {S(0), w2, -w2, up(w2), down(-w2)};
-    const S full_scale = scales[rng.integer(0, 4)];
+    const S set_scale = scales[rng.integer(0, 6)];
+    const S full_scale = set_scale > S(0) ? set_scale : inf;
     const S forces[] = {S(300),
                         -c.force_margin,
                         down(-c.force_margin),
@@ -1541,7 +1754,7 @@ TEMPLATE_TEST_CASE(
     };
     const Tick t0 = Tick(30) * 86400 * 1000000 + 4000 * rng.integer(0, 1000);
     SafetyMonitor<S> mon(c, p);
-    mon.set_force_full_scale(full_scale);
+    mon.set_force_full_scale(set_scale);
     mon.tolerate_force_saturation(tolerated);
     Measurements<S> m0;
     m0.time = t0;
@@ -1570,4 +1783,41 @@ TEMPLATE_TEST_CASE(
   // Both verdicts were exercised often.
   CHECK(faults > n / 10);
   CHECK(faults < n - n / 10);
+}
+
+TEMPLATE_TEST_CASE(
+    "safety step: a clock window left empty by max_time_jump faults every step as the order says",
+    "[coverage][safety]", float, double) {
+  // max_time_jump below the period less max_time_skew (which validate() refuses: it must be at
+  // least dt_max) leaves no step that passes both clock checks: every step is a clock fault,
+  // as the ordered checks give it, although dt itself is within [dt_min, dt_max].
+  using S = TestType;
+  using dualmotor::Tick;
+  const auto p = dualmotor::prototype_params<S>();
+  SafetyConfig<S> c;
+  c.max_time_jump = S(0.005);
+  const S dt = S(0.016);
+  REQUIRE(dt <= c.dt_max);
+  REQUIRE(dt - c.max_time_skew > c.max_time_jump);
+  CHECK_FALSE(c.validate().ok());
+  const SafetyMonitor<S> probe(c, p);
+  const Tick t0 = Tick(1000000);
+  for (Tick step = 0; step <= 30000; step += 500) {
+    SafetyMonitor<S> mon(c, p);
+    Measurements<S> m0;
+    m0.time = t0;
+    m0.encoder_stamp = t0;
+    m0.force = S(300);
+    m0.force_stamp = t0;
+    REQUIRE_FALSE(mon.step(m0, S(0.004)).active());  // 4 ms: a window that is not empty
+    Measurements<S> m = m0;
+    m.time = t0 + step;
+    m.encoder_stamp = m.time;
+    m.force_stamp = m.time;
+    INFO("step " << step);
+    const FaultCause want =
+        expected_cause(c, probe, std::numeric_limits<S>::infinity(), false, t0, m, dt);
+    CHECK(want == FaultCause::kClock);
+    CHECK(mon.step(m, dt).cause == want);
+  }
 }

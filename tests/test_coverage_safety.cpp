@@ -1774,9 +1774,13 @@ TEMPLATE_TEST_CASE(
     if (rng.integer(0, 60) == 0) m.faults = dualmotor::kFaultEm2Driver;
     const FaultCause want = expected_cause(c, probe, full_scale, tolerated, t0, m, dt);
     mon.step(m, dt);
-    INFO("case " << k << ": step " << m.time - t0 << ", enc " << m.time - m.encoder_stamp
-                 << ", force " << m.force << ", scale " << full_scale << ", w1 " << m.w1 << ", w2 "
-                 << m.w2 << ", dt " << dt);
+    // (kNoStamp is the most negative tick: an age computed from it would overflow.)
+    const std::string enc_age = m.encoder_stamp == kNoStamp
+                                    ? std::string("none")
+                                    : std::to_string(m.time - m.encoder_stamp);
+    INFO("case " << k << ": step " << m.time - t0 << ", enc " << enc_age << ", force " << m.force
+                 << ", scale " << full_scale << ", w1 " << m.w1 << ", w2 " << m.w2 << ", dt "
+                 << dt);
     REQUIRE(mon.current().cause == want);
     faults += want != FaultCause::kNone ? 1 : 0;
   }

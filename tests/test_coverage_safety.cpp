@@ -1775,10 +1775,10 @@ TEMPLATE_TEST_CASE(
     const FaultCause want = expected_cause(c, probe, full_scale, tolerated, t0, m, dt);
     mon.step(m, dt);
     // (kNoStamp is the most negative tick: an age computed from it would overflow.)
-    const std::string enc_age = m.encoder_stamp == kNoStamp
-                                    ? std::string("none")
-                                    : std::to_string(m.time - m.encoder_stamp);
-    INFO("case " << k << ": step " << m.time - t0 << ", enc " << enc_age << ", force " << m.force
+    const std::string enc_text = m.encoder_stamp == kNoStamp
+                                     ? std::string("none")
+                                     : std::to_string(m.time - m.encoder_stamp);
+    INFO("case " << k << ": step " << m.time - t0 << ", enc " << enc_text << ", force " << m.force
                  << ", scale " << full_scale << ", w1 " << m.w1 << ", w2 " << m.w2 << ", dt "
                  << dt);
     REQUIRE(mon.current().cause == want);

@@ -746,7 +746,6 @@ class FallArrest {
   struct BrakeCheck {
     bool engaged = false;    // the estimate reached the law's torque
     bool started = false;    // a window runs
-    int windows = 0;         // windows evaluated
     bool escalated = false;  // it found the brake force missing
     S t_engaged = S(0);      // time since detection when the window may start [s]
     S t_start = S(0);        // time since detection when it started [s]
@@ -834,8 +833,8 @@ class FallArrest {
       const S line = load + line_mass_ * accel - f2;
       if (line > seen) seen = line;
     }
-    ++c.windows;
-    if (c.windows == 1 || seen * c.required < c.seen * required) {
+    // (c.required is 0 until the first window: every evaluated window requires a force > 0.)
+    if (c.required == S(0) || seen * c.required < c.seen * required) {
       c.seen = seen;
       c.required = required;
     }
@@ -860,7 +859,7 @@ class FallArrest {
     }
     const bool lowered =
         proof_ == Proof::kFailed && (support_t_ >= cfg_.rest_time || proof_t_ >= cfg_.lower_time);
-    if (!failed_ && lowered) failed_ = true;
+    failed_ = failed_ || lowered;
     if (!failed_) return;
     o.brake_fault = true;
     o.em1_velocity = S(0);

@@ -237,6 +237,34 @@ TEST_CASE(
   }
 }
 
+TEST_CASE(
+    "a fast fall drives EM2 beyond its overspeed limit: the controller's fall allowance keeps the "
+    "arrest going (docs/fall_arrest.md section 9)",
+    "[campaign][overspeed]") {
+  // The paper law and detector, a late detection and a slow, delayed servo: the output passes
+  // the speed at which EM2 reaches 1.5 x its no-load speed with EM1 still (1.28 m/s) before the
+  // brake holds (peak 1.44 and 1.69 m/s). Without the allowance (the controller computes it only
+  // while EM2 turns downward beyond that limit) these falls end in kEm2Overspeed, the safe state.
+  dsim::CampaignOptions opt;
+  opt.law = dsim::CampaignLaw::kPaper;
+  opt.detector = dsim::CampaignDetector::kPaperSpeed;
+  const dualmotor::ActuatorParams<double> p = dualmotor::prototype_params<double>();
+  const double limit_speed = 1.5 * p.em2.no_load_speed() * p.r / p.R2;  // output [m/s]
+  REQUIRE(limit_speed == Approx(1.28).margin(0.01));
+  for (double mass : {120.0, 160.0}) {
+    dsim::CampaignSample s = free_fall(opt, mass);
+    s.servo_delay = 0.3;
+    s.servo_rate = 4.0;
+    s.debounce = 0.02;
+    s.detect_scale = 1.3;
+    const dsim::CampaignOutcome o = dsim::run_campaign_sample(opt, s, ident()).outcome;
+    INFO("mass " << mass << " kg: peak speed " << o.peak_speed << " m/s, fault " << o.fault);
+    CHECK(o.detected == 1);
+    CHECK(o.peak_speed > limit_speed + 0.1);  // EM2 really was beyond its limit
+    CHECK(o.fault == 0);
+  }
+}
+
 TEST_CASE("the record's field lists name every column at its own offset", "[campaign]") {
   // The .npy file is the record's memory: each listed member must sit at the offset of the
   // column that carries its name, and the lists must cover every double of the record.

@@ -265,9 +265,12 @@ class LiftController {
     ModeInput<S> in = inputs(m, op, dt);
 
     // 1. Safety: any cause latches and moves to Fault. During an arrest the downward EM2 speed
-    // the fall's own motion explains is not an overspeed (em2_fall_allowance()).
-    safety_.set_em2_fall_allowance(fsm_.mode() == Mode::kFallArrest ? em2_fall_allowance(m, in)
-                                                                    : S(0));
+    // the fall's own motion explains is not an overspeed (em2_fall_allowance()). The allowance
+    // can matter only when EM2 turns downward faster than w2_limit() (the down limit is never
+    // below it), so it is computed only then.
+    const bool w2_fast_down = -m.w2 > safety_.w2_limit();
+    safety_.set_em2_fall_allowance(
+        fsm_.mode() == Mode::kFallArrest && w2_fast_down ? em2_fall_allowance(m, in) : S(0));
     Supervision<S> sup;
     const Mode mode = fsm_.mode();
     sup.em1_supervised =
@@ -729,7 +732,7 @@ class LiftController {
         st.engaging = assistance_.state().releasing;
         break;
       case Mode::kFallArrest:
-        assemble_arrest(st);
+        assemble_arrest(st, cfg_.arrest.method == ArrestLaw::kPlanner);
         break;
       case Mode::kFallRecovery:
         st.recovery_target = recovery_.target();
@@ -749,11 +752,14 @@ class LiftController {
     st.em2_friction_torque = assistance_.state().friction_torque;
     st.em2_feedback_force = assistance_.state().feedback_force;
   }
-  void assemble_arrest(LiftStatus<S>& st) const noexcept {
+  // `plan`: copy the plan's part too (the paper law never writes the plan, which stays the
+  // default that the full assembly copied; assembled_status() compares).
+  void assemble_arrest(LiftStatus<S>& st, bool plan = true) const noexcept {
     st.fall_phase = arrest_.phase();
     const FallArrestOutput<S>& a = arrest_.last();
     st.v_ref = a.v_ref;
     st.em2_feedforward = a.em2_feedforward;
+    if (!plan) return;
     st.arrest_status = a.plan.status;
     st.arrest_a_d = a.plan.a_d;
     st.arrest_stop_distance = a.plan.stop_distance_from_onset;

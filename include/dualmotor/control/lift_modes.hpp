@@ -461,16 +461,10 @@ class FallArrestMode {
     if (last_.em2_saturated) sat |= kSatArrestEm2;
     if (last_.brake_saturated) sat |= kSatBrakeLaw;
     if (last_.brake_ineffective) sat |= kSatBrakeIneffective;
-    bool has_event = false;
-    Event event = Event::kStop;
-    if (last_.phase_changed && last_.phase == FallPhase::kHandOver) {
-      has_event = true;
-      event = Event::kEm2Stopped;
-    }
-    if (last_.phase_changed && last_.phase == FallPhase::kStopped) {
-      has_event = true;
-      event = Event::kAtRest;
-    }
+    // A phase change to HandOver (EM2 stopped) or to Stopped (at rest) is the block's event.
+    const bool has_event = last_.phase_changed && (last_.phase == FallPhase::kHandOver ||
+                                                   last_.phase == FallPhase::kStopped);
+    const Event event = last_.phase == FallPhase::kHandOver ? Event::kEm2Stopped : Event::kAtRest;
     return detail::mode_output(last_.em1_velocity, last_.em2_torque, last_.brake_torque,
                                last_.brake_angle, sat, has_event, event);
   }

@@ -514,7 +514,8 @@ class SafetyMonitor {
   S w1_limit() const noexcept { return w1_max_; }
   /// EM2 speed limit [rad/s].
   S w2_limit() const noexcept { return w2_max_; }
-  /// During a fall arrest only (set by the lift controller each period, 0 otherwise): the
+  /// During a fall arrest only (set by the lift controller each period, 0 otherwise, and 0
+  /// while EM2 turns downward no faster than w2_limit(), where it cannot matter): the
   /// downward EM2 speed magnitude [rad/s] that the fall's own motion explains. An EM2 speed in
   /// the falling direction (`w2 < 0`) up to it is not an overspeed fault; beyond it, or upward
   /// beyond w2_limit(), it is (docs/fall_arrest.md, "EM2 overspeed during an arrest"). @rt_safe
@@ -571,11 +572,13 @@ class SafetyMonitor {
   DUALMOTOR_ALWAYS_INLINE bool passes(const Measurements<S>& m, S dt, Tick step,
                                       bool have_step) const noexcept {
     using U = std::uint64_t;
+    // Device fault bits first: in Fault they are usually what persists, and check() names them.
+    if (m.faults != kFaultNone) return false;
     // x - x is 0 for a finite x and NaN otherwise.
     const S z = ((m.theta1 - m.theta1) + (m.theta2 - m.theta2)) + ((m.w1 - m.w1) + (m.w2 - m.w2)) +
                 ((m.force - m.force) + (dt - dt));
     // dt_s_ == dt here; period_fast_: dt within [dt_min, dt_max] and the window not empty.
-    if (!(z == S(0)) || m.faults != kFaultNone || !have_step || !period_fast_) return false;
+    if (!(z == S(0)) || !have_step || !period_fast_) return false;
     // 0 <= step <= max_jump_ and |step - dt_ticks_| <= max_skew_
     if (static_cast<U>(step) - step_lo_ > step_span_) return false;
     // -clock_tolerance <= time - stamp <= max age (no stamp in the future, none too old)

@@ -38,7 +38,8 @@ template <typename S>
 constexpr S to_seconds(Tick d) noexcept {
   // Within +-2^31 us (35.8 min) through a 32-bit integer: the same value (both conversions
   // round the exact integer), one FPU instruction instead of a 64-bit library call on an MCU.
-  if (d >= -2147483647 && d <= 2147483647) {
+  // (The range test is one comparison: d fits when its low 32 bits, sign-extended, are d.)
+  if (static_cast<Tick>(static_cast<std::int32_t>(d)) == d) {
     return static_cast<S>(static_cast<std::int32_t>(d)) / static_cast<S>(kTicksPerSecond);
   }
   return static_cast<S>(d) / static_cast<S>(kTicksPerSecond);

@@ -94,7 +94,10 @@ def machine(build):
                f"{info.get('Model', '?')}, stepping {info.get('Stepping', '?')})",
         "cores": info.get("CPU(s)", "?"),
         "threads_per_core": info.get("Thread(s) per core", "?"),
-        "hypervisor": info.get("Hypervisor vendor", "none"),
+        # lscpu names the vendor when it can; a guest whose vendor is hidden still has the flag.
+        "hypervisor": info.get("Hypervisor vendor") or (
+            "yes, vendor not reported" if "hypervisor" in info.get("Flags", "").split()
+            else "none"),
         "compiler": ver,
         "build_type": bt,
         "flags": flags,

@@ -243,8 +243,9 @@ TEST_CASE(
     "[campaign][overspeed]") {
   // The paper law and detector, a late detection and a slow, delayed servo: the output passes
   // the speed at which EM2 reaches 1.5 x its no-load speed with EM1 still (1.28 m/s) before the
-  // brake holds (peak 1.44 and 1.69 m/s). Without the allowance (the controller computes it only
-  // while EM2 turns downward beyond that limit) these falls end in kEm2Overspeed, the safe state.
+  // brake holds (the patient's peak speed: 1.44 and 1.69 m/s). Without the allowance (the
+  // controller computes it only while EM2 turns downward beyond that limit) these falls end in
+  // kEm2Overspeed, the safe state: checked by disabling it.
   dsim::CampaignOptions opt;
   opt.law = dsim::CampaignLaw::kPaper;
   opt.detector = dsim::CampaignDetector::kPaperSpeed;
@@ -260,7 +261,7 @@ TEST_CASE(
     const dsim::CampaignOutcome o = dsim::run_campaign_sample(opt, s, ident()).outcome;
     INFO("mass " << mass << " kg: peak speed " << o.peak_speed << " m/s, fault " << o.fault);
     CHECK(o.detected == 1);
-    CHECK(o.peak_speed > limit_speed + 0.1);  // EM2 really was beyond its limit
+    CHECK(o.peak_speed > limit_speed + 0.1);  // the patient (on a taut strap) beyond EM2's limit
     CHECK(o.fault == 0);
   }
 }

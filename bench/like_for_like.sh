@@ -26,9 +26,8 @@ m4f() {  # TREE NAME: mean instructions per mode, "mode mean" lines
   mkfifo "$d/q-$name"
   "$PY" "$here/bench/m4f_trace.py" "$d/q-$name" >"$d/m4f-$name.txt" &
   local pid=$!
-  timeout 900 qemu-system-arm -M mps2-an386 -display none -monitor none -serial none \
-    -icount shift=0 -chardev stdio,id=shc -semihosting-config enable=on,target=native,chardev=shc \
-    -kernel "$d/fw-$name/bench.elf" -d exec,nochain,in_asm -D "$d/q-$name" >/dev/null
+  QEMU_TIMEOUT=900 "$here/firmware/tools/run-qemu.sh" "$d/fw-$name/bench.elf" /dev/null \
+    -d exec,nochain,in_asm -D "$d/q-$name" >/dev/null
   wait "$pid"
 }
 for t in "base:$base" "now:$here" "strip:$d/strip"; do

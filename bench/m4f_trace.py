@@ -5,9 +5,7 @@ firmware `bench` image (bench/M4F.md): every instruction executed between the be
 reads around `ctl.step()` (no SysTick quantisation). Interrupt handlers (`*_Handler`) are left
 out: a tick that lands inside a SysTick read would otherwise count as a second read. Usage:
 
-    qemu-system-arm -M mps2-an386 -display none -monitor none -serial none -icount shift=0 \
-        -chardev stdio,id=shc -semihosting-config enable=on,target=native,chardev=shc \
-        -kernel build/fw/bench.elf -d exec,nochain,in_asm -D /tmp/q.log
+    firmware/tools/run-qemu.sh build/fw/bench.elf /dev/null -d exec,nochain,in_asm -D /tmp/q.log
     python3 bench/m4f_trace.py /tmp/q.log
 
 The log is about 400 MB (a FIFO works: bench/like_for_like.sh uses one). The mode of each step is

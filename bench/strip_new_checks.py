@@ -79,7 +79,8 @@ replace(fa, [
     ('        if (!check_.escalated) em2_loop(in.v0, o);\n        check_brake(in, o, h);\n'
      '        if (check_.escalated) escalate(in, o, h);\n', '        em2_loop(in.v0, o);\n'),
     ('          if (check_.escalated && check_ramp_) w1_ref_ = w1_esc_;\n', ''),
-    ('        if (check_.escalated) rate = em1_limit_accel_;', '        //'),
+    ('        if (check_.escalated) rate = em1_limit_accel_;  // no brake: EM1 to rest at its limit\n',
+     ''),
     ('        if (!check_.escalated && (cfg_.method == ArrestLaw::kPlanner || !cfg_.law.max_force)) {',
      '        if (cfg_.method == ArrestLaw::kPlanner || !cfg_.law.max_force) {'),
     (' &&\n                          (!check_.escalated || proof_ == Proof::kPassed);', ';'),

@@ -732,7 +732,7 @@ class LiftController {
         st.engaging = assistance_.state().releasing;
         break;
       case Mode::kFallArrest:
-        assemble_arrest(st, cfg_.arrest.method == ArrestLaw::kPlanner);
+        assemble_arrest(st);
         break;
       case Mode::kFallRecovery:
         st.recovery_target = recovery_.target();
@@ -752,14 +752,11 @@ class LiftController {
     st.em2_friction_torque = assistance_.state().friction_torque;
     st.em2_feedback_force = assistance_.state().feedback_force;
   }
-  // `plan`: copy the plan's part too (the paper law never writes the plan, which stays the
-  // default that the full assembly copied; assembled_status() compares).
-  void assemble_arrest(LiftStatus<S>& st, bool plan = true) const noexcept {
+  void assemble_arrest(LiftStatus<S>& st) const noexcept {
     st.fall_phase = arrest_.phase();
     const FallArrestOutput<S>& a = arrest_.last();
     st.v_ref = a.v_ref;
     st.em2_feedforward = a.em2_feedforward;
-    if (!plan) return;
     st.arrest_status = a.plan.status;
     st.arrest_a_d = a.plan.a_d;
     st.arrest_stop_distance = a.plan.stop_distance_from_onset;
